@@ -177,7 +177,7 @@ bool reduce_by_vertices(int n, Interval* box, const std::vector<Linear>& ineqs, 
     return true;
 }
 
-bool reduce_quotient_shared(const Constraint& c, Interval* x, Interval& range, double gap) {
+bool reduce_quotient_shared(const ConstraintCore& c, Interval* x, Interval& range, double gap) {
     // Unique variables and the coefficient of each in numerator (d) and denominator (e).
     VarId uniq[4];
     int n = 0;
@@ -200,15 +200,15 @@ bool reduce_quotient_shared(const Constraint& c, Interval* x, Interval& range, d
     for (int u = 0; u < 4; ++u) pos.coef[u] = ec[u];
     pos.constant = -gap;
     ineqs.push_back(pos);
-    if (!std::isinf(c.allowed.lo)) {  // d - lo*e >= 0
+    if (!std::isinf(c.lo)) {  // d - lo*e >= 0
         Linear g{};
-        for (int u = 0; u < 4; ++u) g.coef[u] = dc[u] - c.allowed.lo * ec[u];
+        for (int u = 0; u < 4; ++u) g.coef[u] = dc[u] - c.lo * ec[u];
         g.constant = 0;
         ineqs.push_back(g);
     }
-    if (!std::isinf(c.allowed.hi)) {  // hi*e - d >= 0
+    if (!std::isinf(c.hi)) {  // hi*e - d >= 0
         Linear g{};
-        for (int u = 0; u < 4; ++u) g.coef[u] = c.allowed.hi * ec[u] - dc[u];
+        for (int u = 0; u < 4; ++u) g.coef[u] = c.hi * ec[u] - dc[u];
         g.constant = 0;
         ineqs.push_back(g);
     }
@@ -218,14 +218,14 @@ bool reduce_quotient_shared(const Constraint& c, Interval* x, Interval& range, d
     for (int s = 0; s < 4; ++s) x[s] = out[slot_of[s]];
     Interval d = interval_sub(x[0], x[1]);
     Interval e = interval_sub(x[2], x[3]).meet({gap, kInf});
-    range = quotient_range(d, e, c.allowed);
+    range = quotient_range(d, e, c.allowed());
     return true;
 }
 
 }  // namespace
 
-bool reduce_constraint(const Constraint& c, Interval* x, Interval& range, double gap) {
-    const Interval I = c.allowed;
+bool reduce_basic(const ConstraintCore& c, Interval* x, Interval& range, double gap) {
+    const Interval I = c.allowed();
     switch (c.kind) {
         case ConstraintKind::Range: {
             x[0] = x[0].meet(I);
@@ -263,11 +263,7 @@ bool reduce_constraint(const Constraint& c, Interval* x, Interval& range, double
             return true;
         }
         case ConstraintKind::Quotient: {
-            bool distinct = true;
-            for (int i = 0; i < 4; ++i)
-                for (int j = i + 1; j < 4; ++j)
-                    if (c.vars[i] == c.vars[j]) distinct = false;
-            if (!distinct) return reduce_quotient_shared(c, x, range, gap);
+            if (!(c.flags & ConstraintCore::kDistinctVars)) return reduce_quotient_shared(c, x, range, gap);
             Interval d = interval_sub(x[0], x[1]);
             Interval e = interval_sub(x[2], x[3]).meet({gap, kInf});
             if (!reduce_wedge(d, e, I.lo, I.hi)) return false;
@@ -276,7 +272,15 @@ bool reduce_constraint(const Constraint& c, Interval* x, Interval& range, double
             range = quotient_range(d, e, I);
             return true;
         }
+        case ConstraintKind::General: return false;  // needs the expression: reduce_constraint
+    }
+    return false;
+}
+
+bool reduce_constraint(const Constraint& c, Interval* x, Interval& range, double gap) {
+    switch (c.kind) {
         case ConstraintKind::General: {
+            const Interval I = c.allowed;
             Interval slots[4];
             for (int i = 0; i < c.arity; ++i) slots[i] = x[i];
             // Slots that name the same variable must agree.
@@ -295,8 +299,20 @@ bool reduce_constraint(const Constraint& c, Interval* x, Interval& range, double
             range = allowed;
             return true;
         }
+        default: {
+            ConstraintCore core;
+            core.kind = c.kind;
+            core.arity = c.arity;
+            core.vars = c.vars;
+            core.lo = c.allowed.lo;
+            core.hi = c.allowed.hi;
+            core.flags = ConstraintCore::kDistinctVars;
+            for (int i = 0; i < c.arity; ++i)
+                for (int j = i + 1; j < c.arity; ++j)
+                    if (c.vars[i] == c.vars[j]) core.flags = 0;
+            return reduce_basic(core, x, range, gap);
+        }
     }
-    return false;
 }
 
 double Constraint::function_value(const double* x) const {

@@ -36,11 +36,6 @@ struct Constraint {
     ExprPtr expr;      // General only; its slots are vars[0..arity)
     RequirementId requirement = kBuiltinOrdering;
     bool alive = true;
-    // Set by the model for a Range, or a Difference of two distinct variables on one grid:
-    // the constraint read on grid indices, x0 in [index_lo, index_hi] or x0 - x1 in it. Exact
-    // (a difference of grid points is a multiple of the step) and much cheaper to reduce.
-    bool on_grid = false;
-    int64_t index_lo = 0, index_hi = 0;
 
     // Value of the constraint function at a point (x given per slot). NaN if undefined.
     double function_value(const double* x) const;
@@ -48,6 +43,36 @@ struct Constraint {
     // (relative to max(1, |bound|))?
     bool satisfied(const double* x, double tolerance = 1e-9) const;
 };
+
+// What propagation reads of a constraint, packed into 40 bytes. A full propagation reduces
+// every constraint, and the memory it streams, not the arithmetic, is what limits its speed.
+// The model keeps one per constraint, beside the Constraint itself.
+struct ConstraintCore {
+    enum Flag : uint8_t {
+        kAlive = 1,
+        // A Range, or a Difference of two distinct variables on one grid, read on grid
+        // indices: x0 in [lo, hi] or x0 - x1 in [lo, hi]. Exact (a difference of grid points is
+        // a multiple of the step) and much cheaper to reduce.
+        kOnGrid = 2,
+        kDistinctVars = 4,  // no variable occurs in two slots
+    };
+    ConstraintKind kind = ConstraintKind::Range;
+    uint8_t arity = 0;
+    uint8_t flags = 0;
+    uint8_t time_slots = 0;  // bit i set: slot i is a time variable (it selects the slot's grid)
+    std::array<VarId, 4> vars{};
+    // The allowed interval; on the grid, its bounds as grid indices (|index| <= 2^52, which a
+    // double holds exactly).
+    double lo = -kInf, hi = kInf;
+
+    bool alive() const { return flags & kAlive; }
+    bool on_grid() const { return flags & kOnGrid; }
+    bool unary_on_grid() const { return on_grid() && arity == 1; }
+    Interval allowed() const { return {lo, hi}; }
+};
+
+// The reduction of a basic kind (every kind but General) from its core alone.
+bool reduce_basic(const ConstraintCore& c, Interval* x, Interval& range, double positive_gap);
 
 // Inverse reduction: shrink the boxes of the constraint's variables to the projection of the
 // constraint's solution set inside the box (exact for every basic kind). `x` holds the

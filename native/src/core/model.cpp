@@ -72,9 +72,7 @@ VarId Model::new_var(VarKind kind, CpId cp, double exact) {
         v.base_hi = g.floor_index(ch.value_max);
     }
     vars_.push_back(v);
-    // Room for the usual constraints of a key (ordering, range, speed, symmetry) from the start:
-    // the lists then lie in memory in variable order, which the propagation's sweeps read in.
-    var_constraints_.emplace_back().reserve(6);
+    var_constraints_.emplace_back();
     return static_cast<VarId>(vars_.size()) - 1;
 }
 
@@ -140,7 +138,7 @@ std::vector<CpId> Model::set_cps(ChannelId c, std::span<const double> times, std
     for (CpId id : channels_[c].cps) {
         ControlPoint& p = cps_[static_cast<size_t>(id)];
         for (VarId v : {p.time_var, p.value_var}) {
-            auto cs = var_constraints_[v];
+            const ConstraintList cs = var_constraints_[v];
             for (ConstraintId k : cs) remove_constraint(k);
             vars_[v].alive = false;
         }
@@ -260,7 +258,7 @@ void Model::remove_cp_one(CpId id) {
     reexpand_templates_for(c);
     // Whatever still refers to the CP (fixed tuples) goes with it.
     for (VarId v : {p.time_var, p.value_var}) {
-        auto cs = var_constraints_[v];
+        const ConstraintList cs = var_constraints_[v];
         for (ConstraintId k : cs) remove_constraint(k);
         vars_[v].alive = false;
     }
@@ -321,28 +319,40 @@ ConstraintId Model::add_constraint(const Constraint& c) {
              fmt::format("constraint interval [{}, {}] is empty or not a number", c.allowed.lo, c.allowed.hi));
     if (c.kind == ConstraintKind::General && (!c.expr || c.expr->slot_count() > c.arity))
         fail(MIEN_ERROR_INVALID_ARGUMENT, "an expression constraint needs an expression over its variables");
+    ConstraintCore core;
+    core.kind = c.kind;
+    core.arity = c.arity;
+    core.vars = c.vars;
+    core.lo = c.allowed.lo;
+    core.hi = c.allowed.hi;
+    core.flags = ConstraintCore::kAlive | ConstraintCore::kDistinctVars;
+    for (int i = 0; i < c.arity; ++i) {
+        if (vars_[c.vars[i]].kind == VarKind::Time) core.time_slots |= static_cast<uint8_t>(1u << i);
+        for (int j = i + 1; j < c.arity; ++j)
+            if (c.vars[i] == c.vars[j]) core.flags &= static_cast<uint8_t>(~ConstraintCore::kDistinctVars);
+    }
+    const bool same_grid = c.arity == 2 && c.vars[0] != c.vars[1] && vars_[c.vars[0]].kind == vars_[c.vars[1]].kind;
+    if (c.kind == ConstraintKind::Range || (c.kind == ConstraintKind::Difference && same_grid)) {
+        const Grid& g = grid_of(c.vars[0]);
+        core.flags |= ConstraintCore::kOnGrid;
+        core.lo = static_cast<double>(g.ceil_index(c.allowed.lo));
+        core.hi = static_cast<double>(g.floor_index(c.allowed.hi));
+    }
     ConstraintId id;
     if (!free_constraint_ids_.empty()) {
         id = free_constraint_ids_.back();
         free_constraint_ids_.pop_back();
         constraints_[id] = c;
+        cores_[id] = core;
     } else {
         id = static_cast<ConstraintId>(constraints_.size());
         constraints_.push_back(c);
+        cores_.push_back(core);
     }
-    Constraint& added = constraints_[id];
-    added.alive = true;
-    added.on_grid = false;
-    const bool same_grid = c.arity == 2 && c.vars[0] != c.vars[1] && vars_[c.vars[0]].kind == vars_[c.vars[1]].kind;
-    if (c.kind == ConstraintKind::Range || (c.kind == ConstraintKind::Difference && same_grid)) {
-        const Grid& g = grid_of(c.vars[0]);
-        added.on_grid = true;
-        added.index_lo = g.ceil_index(c.allowed.lo);
-        added.index_hi = g.floor_index(c.allowed.hi);
-    }
+    constraints_[id].alive = true;
     for (int i = 0; i < c.arity; ++i) {
         auto& list = var_constraints_[c.vars[i]];
-        if (std::find(list.begin(), list.end(), id) == list.end()) list.push_back(id);
+        if (!list.contains(id)) list.push_back(id);
     }
     ++alive_constraints_;
     journal_.added.push_back(id);
@@ -353,15 +363,11 @@ void Model::remove_constraint(ConstraintId id) {
     if (id >= constraints_.size() || !constraints_[id].alive) return;
     Constraint& c = constraints_[id];
     for (int i = 0; i < c.arity; ++i) {
-        auto& list = var_constraints_[c.vars[i]];
-        auto it = std::find(list.begin(), list.end(), id);
-        if (it != list.end()) {
-            *it = list.back();
-            list.pop_back();
-        }
+        var_constraints_[c.vars[i]].erase(id);
         journal_.loosened.push_back(c.vars[i]);
     }
     c.alive = false;
+    cores_[id].flags &= static_cast<uint8_t>(~ConstraintCore::kAlive);
     c.expr.reset();
     free_constraint_ids_.push_back(id);
     --alive_constraints_;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/constraint.hpp"
+#include "core/constraint_list.hpp"
 #include "core/interval.hpp"
 #include "core/requirement.hpp"
 
@@ -110,7 +111,9 @@ public:
     void remove_constraint(ConstraintId id);
     size_t constraint_count() const { return constraints_.size(); }
     const Constraint& constraint(ConstraintId id) const { return constraints_[id]; }
-    const std::vector<ConstraintId>& constraints_of(VarId v) const { return var_constraints_[v]; }
+    // The packed form propagation reads (constraint.hpp).
+    const ConstraintCore& core(ConstraintId id) const { return cores_[id]; }
+    std::span<const ConstraintId> constraints_of(VarId v) const { return var_constraints_[v].view(); }
     size_t alive_constraint_count() const { return alive_constraints_; }
 
     // ---- requirements ----
@@ -168,7 +171,8 @@ private:
     std::vector<ControlPoint> cps_;  // indexed by CpId; removed ones have channel -1
     std::vector<Variable> vars_;
     std::vector<Constraint> constraints_;
-    std::vector<std::vector<ConstraintId>> var_constraints_;
+    std::vector<ConstraintCore> cores_;  // parallel to constraints_
+    std::vector<ConstraintList> var_constraints_;
     std::vector<ConstraintId> free_constraint_ids_;
     size_t alive_constraints_ = 0;
     // Ordering constraints per channel: ordering_[c][j] links cps[j] and cps[j+1].

@@ -30,8 +30,8 @@ void Propagator::enqueue_var(VarId v) {
 }
 
 bool Propagator::apply(ConstraintId id, DomainStore& store, bool cascade) {
-    const Constraint& c = model_.constraint(id);
-    if (!c.alive || !active(id)) return true;
+    const ConstraintCore& c = model_.core(id);
+    if (!c.alive() || !active(id)) return true;
     ++stats_.reductions;
     int64_t cur_lo[4], cur_hi[4], new_lo[4], new_hi[4];
     for (int i = 0; i < c.arity; ++i) {
@@ -39,27 +39,33 @@ bool Propagator::apply(ConstraintId id, DomainStore& store, bool cascade) {
         cur_hi[i] = store.hi(c.vars[i]);
     }
     bool rounded = false;
-    if (c.on_grid && c.index_lo > c.index_hi) {
-        return false;  // no grid point (or difference of grid points) lies in the interval
-    } else if (c.on_grid && c.arity == 1) {
-        new_lo[0] = c.index_lo;
-        new_hi[0] = c.index_hi;
-    } else if (c.on_grid) {
-        // x0 - x1 in [a, b] on indices: x0 in x1 + [a, b], x1 in x0 - [a, b]. The bounds are
-        // far inside int64 (Grid::kMaxIndex), so the sums cannot overflow.
-        new_lo[0] = std::max(cur_lo[0], cur_lo[1] + c.index_lo);
-        new_hi[0] = std::min(cur_hi[0], cur_hi[1] + c.index_hi);
-        new_lo[1] = std::max(cur_lo[1], cur_lo[0] - c.index_hi);
-        new_hi[1] = std::min(cur_hi[1], cur_hi[0] - c.index_lo);
+    if (c.on_grid()) {
+        const auto index_lo = static_cast<int64_t>(c.lo), index_hi = static_cast<int64_t>(c.hi);
+        if (index_lo > index_hi) return false;  // no grid point (or difference of them) lies in it
+        if (c.arity == 1) {
+            new_lo[0] = index_lo;
+            new_hi[0] = index_hi;
+        } else {
+            // x0 - x1 in [a, b] on indices: x0 in x1 + [a, b], x1 in x0 - [a, b]. The bounds
+            // are far inside int64 (Grid::kMaxIndex), so the sums cannot overflow.
+            new_lo[0] = std::max(cur_lo[0], cur_lo[1] + index_lo);
+            new_hi[0] = std::min(cur_hi[0], cur_hi[1] + index_hi);
+            new_lo[1] = std::max(cur_lo[1], cur_lo[0] - index_hi);
+            new_hi[1] = std::min(cur_hi[1], cur_hi[0] - index_lo);
+        }
     } else {
         Interval x[4];
         const Grid* grid[4];
         for (int i = 0; i < c.arity; ++i) {
-            grid[i] = &model_.grid_of(c.vars[i]);
+            grid[i] = &model_.grid((c.time_slots >> i) & 1 ? VarKind::Time : VarKind::Value);
             x[i] = {grid[i]->value(cur_lo[i]), grid[i]->value(cur_hi[i])};
         }
         Interval range;
-        if (!reduce_constraint(c, x, range, model_.options().time_step)) return false;
+        const double gap = model_.options().time_step;
+        const bool reduced = c.kind == ConstraintKind::General
+                                 ? reduce_constraint(model_.constraint(id), x, range, gap)
+                                 : reduce_basic(c, x, range, gap);
+        if (!reduced) return false;
         for (int i = 0; i < c.arity; ++i) {
             const Grid& g = *grid[i];
             new_lo[i] = g.ceil_index(x[i].lo);
@@ -80,7 +86,8 @@ bool Propagator::apply(ConstraintId id, DomainStore& store, bool cascade) {
         if (in_sweep_) marks_->narrowed_at[v] = ++marks_->clock;
         if (cascade)
             for (ConstraintId other : model_.constraints_of(v))
-                if (other != id && !pending_in_sweep(other)) enqueue(other);
+                if (other != id && !pending_in_sweep(other) && !(unary_settled_ && model_.core(other).unary_on_grid()))
+                    enqueue(other);
         // A variable that occurs twice (a shared CP in a duration ratio) was narrowed already.
         for (int j = i + 1; j < c.arity; ++j)
             if (c.vars[j] == v) {
@@ -93,7 +100,7 @@ bool Propagator::apply(ConstraintId id, DomainStore& store, bool cascade) {
     return true;
 }
 
-bool Propagator::unchanged_since_reduced(const Constraint& c, ConstraintId id) const {
+bool Propagator::unchanged_since_reduced(const ConstraintCore& c, ConstraintId id) const {
     const uint64_t reduced = marks_->reduced_at[id];
     if (reduced == 0) return false;
     for (int i = 0; i < c.arity; ++i)
@@ -146,7 +153,10 @@ ConstraintId Propagator::sweep(DomainStore& store, bool forward) {
                     swept[c] = stamp;
                     // Going back, a constraint none of whose variables moved since the
                     // forward sweep reduced it is still at its fixpoint.
-                    if (!forward && unchanged_since_reduced(model_.constraint(c), c)) continue;
+                    if (!forward) {
+                        const ConstraintCore& core = model_.core(c);
+                        if (core.unary_on_grid() || unchanged_since_reduced(core, c)) continue;
+                    }
                     if (!apply(c, store, !forward)) return c;
                 }
         }
@@ -155,6 +165,13 @@ ConstraintId Propagator::sweep(DomainStore& store, bool forward) {
 }
 
 ConstraintId Propagator::run_all(DomainStore& store) {
+    // The forward sweep applies every unary grid range once; narrowing a domain further can
+    // never take it outside such a range again, so from then on they are not queued.
+    struct Settled {
+        bool& flag;
+        explicit Settled(bool& f) : flag(f) { flag = true; }
+        ~Settled() { flag = false; }
+    } settled{unary_settled_};
     // The forward sweep only moves bounds; the backward sweep also queues the constraints of
     // every variable it narrows, so that the final run reaches the fixpoint: every constraint
     // has been reduced once after the forward sweep, and again after any later change.

@@ -73,7 +73,7 @@ private:
     ConstraintId sweep(DomainStore& store, bool forward);
     // During a sweep, a constraint the sweep has not reached yet will be reduced when it gets
     // there, with the domains as they are then: queueing it too would only reduce it twice.
-    bool unchanged_since_reduced(const Constraint& c, ConstraintId id) const;
+    bool unchanged_since_reduced(const ConstraintCore& c, ConstraintId id) const;
     bool pending_in_sweep(ConstraintId c) const {
         return in_sweep_ && c < marks_->swept.size() && marks_->swept[c] != marks_->sweep_stamp;
     }
@@ -82,6 +82,7 @@ private:
     std::unique_ptr<Marks> marks_;
     uint32_t stamp_ = 0;
     bool in_sweep_ = false;
+    bool unary_settled_ = false;  // inside run_all, whose forward sweep reaches every constraint
     PropagationStats stats_;
 };
 
