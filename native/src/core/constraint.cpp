@@ -224,6 +224,20 @@ bool reduce_quotient_shared(const ConstraintCore& c, Interval* x, Interval& rang
 
 }  // namespace
 
+ConstraintCore ConstraintCore::of(const Constraint& c) {
+    ConstraintCore core;
+    core.kind = c.kind;
+    core.arity = c.arity;
+    core.vars = c.vars;
+    core.lo = c.allowed.lo;
+    core.hi = c.allowed.hi;
+    core.flags = kDistinctVars;
+    for (int i = 0; i < c.arity; ++i)
+        for (int j = i + 1; j < c.arity; ++j)
+            if (c.vars[i] == c.vars[j]) core.flags = 0;
+    return core;
+}
+
 bool reduce_basic(const ConstraintCore& c, Interval* x, Interval& range, double gap) {
     const Interval I = c.allowed();
     switch (c.kind) {
@@ -299,19 +313,7 @@ bool reduce_constraint(const Constraint& c, Interval* x, Interval& range, double
             range = allowed;
             return true;
         }
-        default: {
-            ConstraintCore core;
-            core.kind = c.kind;
-            core.arity = c.arity;
-            core.vars = c.vars;
-            core.lo = c.allowed.lo;
-            core.hi = c.allowed.hi;
-            core.flags = ConstraintCore::kDistinctVars;
-            for (int i = 0; i < c.arity; ++i)
-                for (int j = i + 1; j < c.arity; ++j)
-                    if (c.vars[i] == c.vars[j]) core.flags = 0;
-            return reduce_basic(core, x, range, gap);
-        }
+        default: return reduce_basic(ConstraintCore::of(c), x, range, gap);
     }
 }
 

@@ -65,6 +65,10 @@ struct ConstraintCore {
     // double holds exactly).
     double lo = -kInf, hi = kInf;
 
+    // The core of a constraint read on real values: not alive, not on the grid, no time slots
+    // (the model completes those when it adds the constraint).
+    static ConstraintCore of(const Constraint& c);
+
     bool alive() const { return flags & kAlive; }
     bool on_grid() const { return flags & kOnGrid; }
     bool unary_on_grid() const { return on_grid() && arity == 1; }

@@ -319,18 +319,10 @@ ConstraintId Model::add_constraint(const Constraint& c) {
              fmt::format("constraint interval [{}, {}] is empty or not a number", c.allowed.lo, c.allowed.hi));
     if (c.kind == ConstraintKind::General && (!c.expr || c.expr->slot_count() > c.arity))
         fail(MIEN_ERROR_INVALID_ARGUMENT, "an expression constraint needs an expression over its variables");
-    ConstraintCore core;
-    core.kind = c.kind;
-    core.arity = c.arity;
-    core.vars = c.vars;
-    core.lo = c.allowed.lo;
-    core.hi = c.allowed.hi;
-    core.flags = ConstraintCore::kAlive | ConstraintCore::kDistinctVars;
-    for (int i = 0; i < c.arity; ++i) {
+    ConstraintCore core = ConstraintCore::of(c);
+    core.flags |= ConstraintCore::kAlive;
+    for (int i = 0; i < c.arity; ++i)
         if (vars_[c.vars[i]].kind == VarKind::Time) core.time_slots |= static_cast<uint8_t>(1u << i);
-        for (int j = i + 1; j < c.arity; ++j)
-            if (c.vars[i] == c.vars[j]) core.flags &= static_cast<uint8_t>(~ConstraintCore::kDistinctVars);
-    }
     const bool same_grid = c.arity == 2 && c.vars[0] != c.vars[1] && vars_[c.vars[0]].kind == vars_[c.vars[1]].kind;
     if (c.kind == ConstraintKind::Range || (c.kind == ConstraintKind::Difference && same_grid)) {
         const Grid& g = grid_of(c.vars[0]);
