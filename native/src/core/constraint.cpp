@@ -177,7 +177,7 @@ bool reduce_by_vertices(int n, Interval* box, const std::vector<Linear>& ineqs, 
     return true;
 }
 
-bool reduce_quotient_shared(const ConstraintCore& c, Interval* x, Interval& range, double gap) {
+bool reduce_quotient_shared(const ConstraintCore& c, Interval* x, Interval* range, double gap) {
     // Unique variables and the coefficient of each in numerator (d) and denominator (e).
     VarId uniq[4];
     int n = 0;
@@ -218,7 +218,7 @@ bool reduce_quotient_shared(const ConstraintCore& c, Interval* x, Interval& rang
     for (int s = 0; s < 4; ++s) x[s] = out[slot_of[s]];
     Interval d = interval_sub(x[0], x[1]);
     Interval e = interval_sub(x[2], x[3]).meet({gap, kInf});
-    range = quotient_range(d, e, c.allowed());
+    if (range) *range = quotient_range(d, e, c.allowed());
     return true;
 }
 
@@ -238,20 +238,21 @@ ConstraintCore ConstraintCore::of(const Constraint& c) {
     return core;
 }
 
-bool reduce_basic(const ConstraintCore& c, Interval* x, Interval& range, double gap) {
+bool reduce_basic(const ConstraintCore& c, Interval* x, Interval* range, double gap) {
     const Interval I = c.allowed();
     switch (c.kind) {
         case ConstraintKind::Range: {
             x[0] = x[0].meet(I);
-            range = x[0];
+            if (range) *range = x[0];
             return !x[0].empty();
         }
         case ConstraintKind::Difference: {
             Interval d = interval_sub(x[0], x[1]).meet(I);
             if (d.empty()) return false;
             if (!project_difference(x[0], x[1], d)) return false;
-            range = interval_sub(x[0], x[1]).meet(I);
-            return !range.empty();
+            if (!range) return true;
+            *range = interval_sub(x[0], x[1]).meet(I);
+            return !range->empty();
         }
         case ConstraintKind::Ratio: {
             // y = x0, x = x1. For x >= 0: y in [a x, b x]; for x <= 0: y in [b x, a x].
@@ -271,9 +272,10 @@ bool reduce_basic(const ConstraintCore& c, Interval* x, Interval& range, double 
             if (y_out.empty() || x_out.empty()) return false;
             x[0] = y_out;
             x[1] = x_out;
-            if (x[1].lo > 0) range = quotient_range(x[0], x[1], I);
-            else if (x[1].hi < 0) range = quotient_range({-x[0].hi, -x[0].lo}, {-x[1].hi, -x[1].lo}, I);
-            else range = I;
+            if (!range) return true;
+            if (x[1].lo > 0) *range = quotient_range(x[0], x[1], I);
+            else if (x[1].hi < 0) *range = quotient_range({-x[0].hi, -x[0].lo}, {-x[1].hi, -x[1].lo}, I);
+            else *range = I;
             return true;
         }
         case ConstraintKind::Quotient: {
@@ -283,7 +285,7 @@ bool reduce_basic(const ConstraintCore& c, Interval* x, Interval& range, double 
             if (!reduce_wedge(d, e, I.lo, I.hi)) return false;
             if (!project_difference(x[0], x[1], d)) return false;
             if (!project_difference(x[2], x[3], e)) return false;
-            range = quotient_range(d, e, I);
+            if (range) *range = quotient_range(d, e, I);
             return true;
         }
         case ConstraintKind::General: return false;  // needs the expression: reduce_constraint
@@ -313,7 +315,7 @@ bool reduce_constraint(const Constraint& c, Interval* x, Interval& range, double
             range = allowed;
             return true;
         }
-        default: return reduce_basic(ConstraintCore::of(c), x, range, gap);
+        default: return reduce_basic(ConstraintCore::of(c), x, &range, gap);
     }
 }
 

@@ -75,8 +75,9 @@ struct ConstraintCore {
     Interval allowed() const { return {lo, hi}; }
 };
 
-// The reduction of a basic kind (every kind but General) from its core alone.
-bool reduce_basic(const ConstraintCore& c, Interval* x, Interval& range, double positive_gap);
+// The reduction of a basic kind (every kind but General) from its core alone, as
+// reduce_constraint below; `range` may be null when the caller does not need it.
+bool reduce_basic(const ConstraintCore& c, Interval* x, Interval* range, double positive_gap);
 
 // Inverse reduction: shrink the boxes of the constraint's variables to the projection of the
 // constraint's solution set inside the box (exact for every basic kind). `x` holds the

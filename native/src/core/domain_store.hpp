@@ -4,6 +4,7 @@
 // how blocking variables cost nothing until propagation reaches them.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -24,9 +25,13 @@ public:
     // Forget every touched variable (O(touched)); the model may have grown since.
     void reset(Default fallback);
 
-    int64_t lo(VarId v) const { return fresh(v) ? b_->lo[v] : default_lo(v); }
-    int64_t hi(VarId v) const { return fresh(v) ? b_->hi[v] : default_hi(v); }
+    int64_t lo(VarId v) const { return fresh(v) ? b_->bounds[v].lo : default_lo(v); }
+    int64_t hi(VarId v) const { return fresh(v) ? b_->bounds[v].hi : default_hi(v); }
     bool is_point(VarId v) const { return lo(v) == hi(v); }
+    struct Bounds {
+        int64_t lo, hi;  // together: a reduction reads both ends of a domain at once
+    };
+    Bounds bounds(VarId v) const { return fresh(v) ? b_->bounds[v] : Bounds{default_lo(v), default_hi(v)}; }
     Interval interval(VarId v) const;  // in the variable's units
 
     // Set the domain without trailing (initialisation before a search starts).
@@ -57,11 +62,12 @@ private:
     int64_t default_lo(VarId v) const;
     int64_t default_hi(VarId v) const;
     void touch(VarId v);
+    void grow(VarId v);  // room for v and every variable of the model
 
 public:
     struct Buffers {
         std::vector<uint32_t> stamp;
-        std::vector<int64_t> lo, hi;
+        std::vector<Bounds> bounds;
         uint32_t epoch = 0;  // last epoch handed out with these buffers
     };
 
@@ -76,5 +82,38 @@ private:
     std::vector<VarId> touched_;
     std::vector<Entry> trail_;
 };
+
+// Inline: these run several times per reduction, millions of times in a full propagation.
+
+inline int64_t DomainStore::default_lo(VarId v) const {
+    const Variable& var = model_->var(v);
+    return fallback_ == Default::Base ? var.base_lo : var.value;
+}
+
+inline int64_t DomainStore::default_hi(VarId v) const {
+    const Variable& var = model_->var(v);
+    return fallback_ == Default::Base ? var.base_hi : var.value;
+}
+
+inline void DomainStore::touch(VarId v) {
+    if (v >= b_->stamp.size()) grow(v);
+    if (b_->stamp[v] != epoch_) {
+        b_->bounds[v] = {default_lo(v), default_hi(v)};
+        b_->stamp[v] = epoch_;
+        touched_.push_back(v);
+    }
+}
+
+inline bool DomainStore::narrow(VarId v, int64_t lo, int64_t hi) {
+    touch(v);
+    Bounds& cur = b_->bounds[v];
+    const int64_t nlo = std::max(lo, cur.lo);
+    const int64_t nhi = std::min(hi, cur.hi);
+    if (nlo > nhi) return false;
+    if (nlo == cur.lo && nhi == cur.hi) return true;
+    if (trailing_) trail_.push_back(Entry{v, cur.lo, cur.hi});
+    cur = {nlo, nhi};
+    return true;
+}
 
 }  // namespace mien

@@ -50,17 +50,10 @@ struct Grid {
     explicit Grid(double s) : step(s), inverse(1.0 / s) {}
 
     // Smallest grid index >= x (with a tolerance so that values computed in floating point
-    // that are a rounding error away from a grid point count as that point).
-    int64_t ceil_index(double x) const {
-        if (x == -kInf) return kMinIndex;
-        if (x == kInf) return kMaxIndex;
-        return clamp_index(x * inverse - kSnap, +1);
-    }
-    int64_t floor_index(double x) const {
-        if (x == -kInf) return kMinIndex;
-        if (x == kInf) return kMaxIndex;
-        return clamp_index(x * inverse + kSnap, -1);
-    }
+    // that are a rounding error away from a grid point count as that point). Infinities
+    // clamp to the extreme indices (clamp_index sees them as out of range).
+    int64_t ceil_index(double x) const { return clamp_index(x * inverse - kSnap, +1); }
+    int64_t floor_index(double x) const { return clamp_index(x * inverse + kSnap, -1); }
     int64_t nearest_index(double x) const { return clamp_index(std::nearbyint(x * inverse)); }
     double value(int64_t index) const { return static_cast<double>(index) * step; }
 

@@ -33,70 +33,108 @@ bool Propagator::apply(ConstraintId id, DomainStore& store, bool cascade) {
     const ConstraintCore& c = model_.core(id);
     if (!c.alive() || !active(id)) return true;
     ++stats_.reductions;
-    int64_t cur_lo[4], cur_hi[4], new_lo[4], new_hi[4];
-    for (int i = 0; i < c.arity; ++i) {
-        cur_lo[i] = store.lo(c.vars[i]);
-        cur_hi[i] = store.hi(c.vars[i]);
-    }
     bool rounded = false;
-    if (c.on_grid()) {
-        const auto index_lo = static_cast<int64_t>(c.lo), index_hi = static_cast<int64_t>(c.hi);
-        if (index_lo > index_hi) return false;  // no grid point (or difference of them) lies in it
-        if (c.arity == 1) {
-            new_lo[0] = index_lo;
-            new_hi[0] = index_hi;
-        } else {
-            // x0 - x1 in [a, b] on indices: x0 in x1 + [a, b], x1 in x0 - [a, b]. The bounds
-            // are far inside int64 (Grid::kMaxIndex), so the sums cannot overflow.
-            new_lo[0] = std::max(cur_lo[0], cur_lo[1] + index_lo);
-            new_hi[0] = std::min(cur_hi[0], cur_hi[1] + index_hi);
-            new_lo[1] = std::max(cur_lo[1], cur_lo[0] - index_hi);
-            new_hi[1] = std::min(cur_hi[1], cur_hi[0] - index_lo);
-        }
-    } else {
-        Interval x[4];
-        const Grid* grid[4];
-        for (int i = 0; i < c.arity; ++i) {
-            grid[i] = &model_.grid((c.time_slots >> i) & 1 ? VarKind::Time : VarKind::Value);
-            x[i] = {grid[i]->value(cur_lo[i]), grid[i]->value(cur_hi[i])};
-        }
-        Interval range;
-        const double gap = model_.options().time_step;
-        const bool reduced = c.kind == ConstraintKind::General
-                                 ? reduce_constraint(model_.constraint(id), x, range, gap)
-                                 : reduce_basic(c, x, range, gap);
-        if (!reduced) return false;
-        for (int i = 0; i < c.arity; ++i) {
-            const Grid& g = *grid[i];
-            new_lo[i] = g.ceil_index(x[i].lo);
-            new_hi[i] = g.floor_index(x[i].hi);
-            // Rounding a bound inward to the grid can make the constraint reduce further (it
-            // is not idempotent on the grid), so it then looks at itself again.
-            const double tol = 1e-9 * g.step;
-            if ((new_lo[i] > cur_lo[i] && std::fabs(g.value(new_lo[i]) - x[i].lo) > tol) ||
-                (new_hi[i] < cur_hi[i] && std::fabs(g.value(new_hi[i]) - x[i].hi) > tol))
-                rounded = true;
-        }
+    const bool ok = !c.on_grid() ? apply_real(id, c, store, cascade, rounded)
+                    : c.arity == 1 ? apply_grid_range(id, c, store, cascade)
+                                   : apply_grid_difference(id, c, store, cascade);
+    // A reduction whose result was rounded to the grid must run again: 0 says so to the sweep.
+    if (ok && in_sweep_) marks_->reduced_at[id] = rounded ? 0 : marks_->clock;
+    return ok;
+}
+
+void Propagator::narrowed(VarId v, ConstraintId by, bool cascade) {
+    ++stats_.narrowed;
+    if (in_sweep_) marks_->narrowed_at[v] = ++marks_->clock;
+    if (cascade)
+        for (ConstraintId other : model_.constraints_of(v))
+            if (other != by && !pending_in_sweep(other) && !(unary_settled_ && model_.core(other).unary_on_grid()))
+                enqueue(other);
+}
+
+bool Propagator::apply_grid_range(ConstraintId id, const ConstraintCore& c, DomainStore& store, bool cascade) {
+    const auto lo = static_cast<int64_t>(c.lo), hi = static_cast<int64_t>(c.hi);
+    const VarId v = c.vars[0];
+    const DomainStore::Bounds cur = store.bounds(v);
+    if (lo <= cur.lo && hi >= cur.hi) return true;
+    if (!store.narrow(v, lo, hi)) return false;  // also when no grid point lies in [lo, hi]
+    narrowed(v, id, cascade);
+    return true;
+}
+
+bool Propagator::apply_grid_difference(ConstraintId id, const ConstraintCore& c, DomainStore& store, bool cascade) {
+    // x0 - x1 in [a, b] on indices: x0 in x1 + [a, b], x1 in x0 - [a, b]. The bounds are far
+    // inside int64 (Grid::kMaxIndex), so the sums cannot overflow. The two variables differ.
+    const auto a = static_cast<int64_t>(c.lo), b = static_cast<int64_t>(c.hi);
+    if (a > b) return false;  // no difference of grid points lies in [a, b]
+    const VarId v0 = c.vars[0], v1 = c.vars[1];
+    const DomainStore::Bounds x0 = store.bounds(v0), x1 = store.bounds(v1);
+    const int64_t lo0 = std::max(x0.lo, x1.lo + a), hi0 = std::min(x0.hi, x1.hi + b);
+    const int64_t lo1 = std::max(x1.lo, x0.lo - b), hi1 = std::min(x1.hi, x0.hi - a);
+    if (lo0 > x0.lo || hi0 < x0.hi) {
+        if (!store.narrow(v0, lo0, hi0)) return false;
+        narrowed(v0, id, cascade);
     }
-    for (int i = 0; i < c.arity; ++i) {
+    if (lo1 > x1.lo || hi1 < x1.hi) {
+        if (!store.narrow(v1, lo1, hi1)) return false;
+        narrowed(v1, id, cascade);
+    }
+    return true;
+}
+
+bool Propagator::apply_real(ConstraintId id, const ConstraintCore& c, DomainStore& store, bool cascade,
+                            bool& rounded) {
+    // With the arity known at compile time the per-slot loops unroll (a speed limit between
+    // keys has four slots, and is most of a face's reduction work).
+    switch (c.arity) {
+        case 1: return apply_real_n<1>(id, c, store, cascade, rounded);
+        case 2: return apply_real_n<2>(id, c, store, cascade, rounded);
+        case 3: return apply_real_n<3>(id, c, store, cascade, rounded);
+        default: return apply_real_n<4>(id, c, store, cascade, rounded);
+    }
+}
+
+template <int Arity>
+bool Propagator::apply_real_n(ConstraintId id, const ConstraintCore& c, DomainStore& store, bool cascade,
+                              bool& rounded) {
+    int64_t cur_lo[4], cur_hi[4], new_lo[4], new_hi[4];
+    Interval x[4];
+    const Grid* grid[4];
+    for (int i = 0; i < Arity; ++i) {
+        const DomainStore::Bounds b = store.bounds(c.vars[i]);
+        cur_lo[i] = b.lo;
+        cur_hi[i] = b.hi;
+        grid[i] = &model_.grid((c.time_slots >> i) & 1 ? VarKind::Time : VarKind::Value);
+        x[i] = {grid[i]->value(cur_lo[i]), grid[i]->value(cur_hi[i])};
+    }
+    const double gap = model_.options().time_step;
+    Interval range;  // the constraint function's own domain: not needed here
+    const bool reduced = c.kind == ConstraintKind::General ? reduce_constraint(model_.constraint(id), x, range, gap)
+                                                           : reduce_basic(c, x, nullptr, gap);
+    if (!reduced) return false;
+    for (int i = 0; i < Arity; ++i) {
+        const Grid& g = *grid[i];
+        new_lo[i] = g.ceil_index(x[i].lo);
+        new_hi[i] = g.floor_index(x[i].hi);
+        // Rounding a bound inward to the grid can make the constraint reduce further (it is
+        // not idempotent on the grid), so it then looks at itself again.
+        const double tol = 1e-9 * g.step;
+        if ((new_lo[i] > cur_lo[i] && std::fabs(g.value(new_lo[i]) - x[i].lo) > tol) ||
+            (new_hi[i] < cur_hi[i] && std::fabs(g.value(new_hi[i]) - x[i].hi) > tol))
+            rounded = true;
+    }
+    for (int i = 0; i < Arity; ++i) {
         if (new_lo[i] <= cur_lo[i] && new_hi[i] >= cur_hi[i]) continue;
         const VarId v = c.vars[i];
         if (!store.narrow(v, new_lo[i], new_hi[i])) return false;
-        ++stats_.narrowed;
-        if (in_sweep_) marks_->narrowed_at[v] = ++marks_->clock;
-        if (cascade)
-            for (ConstraintId other : model_.constraints_of(v))
-                if (other != id && !pending_in_sweep(other) && !(unary_settled_ && model_.core(other).unary_on_grid()))
-                    enqueue(other);
+        narrowed(v, id, cascade);
         // A variable that occurs twice (a shared CP in a duration ratio) was narrowed already.
-        for (int j = i + 1; j < c.arity; ++j)
+        for (int j = i + 1; j < Arity; ++j)
             if (c.vars[j] == v) {
                 cur_lo[j] = store.lo(v);
                 cur_hi[j] = store.hi(v);
             }
     }
     if (rounded && cascade) enqueue(id);
-    if (in_sweep_) marks_->reduced_at[id] = rounded ? 0 : marks_->clock;
     return true;
 }
 

@@ -70,6 +70,15 @@ private:
     // Reduce one constraint and narrow its variables; enqueue the constraints of narrowed
     // variables when `cascade`. Returns false if a domain became empty.
     bool apply(ConstraintId id, DomainStore& store, bool cascade);
+    // The kinds of apply(): on grid indices (ranges, differences on one grid) and on real
+    // values (the rest), which reports whether rounding to the grid changed a result.
+    bool apply_grid_range(ConstraintId id, const ConstraintCore& c, DomainStore& store, bool cascade);
+    bool apply_grid_difference(ConstraintId id, const ConstraintCore& c, DomainStore& store, bool cascade);
+    bool apply_real(ConstraintId id, const ConstraintCore& c, DomainStore& store, bool cascade, bool& rounded);
+    template <int Arity>
+    bool apply_real_n(ConstraintId id, const ConstraintCore& c, DomainStore& store, bool cascade, bool& rounded);
+    // Bookkeeping after `by` narrowed v: the sweeps' clock and, when cascading, the work list.
+    void narrowed(VarId v, ConstraintId by, bool cascade);
     ConstraintId sweep(DomainStore& store, bool forward);
     // During a sweep, a constraint the sweep has not reached yet will be reduced when it gets
     // there, with the domains as they are then: queueing it too would only reduce it twice.
