@@ -44,7 +44,14 @@ bool Propagator::apply(ConstraintId id, DomainStore& store, bool cascade) {
 
 void Propagator::narrowed(VarId v, ConstraintId by, bool cascade) {
     ++stats_.narrowed;
-    if (in_sweep_) marks_->narrowed_at[v] = ++marks_->clock;
+    if (in_sweep_) {
+        if (++marks_->clock == 0) {
+            std::fill(marks_->narrowed_at.begin(), marks_->narrowed_at.end(), 0);
+            std::fill(marks_->reduced_at.begin(), marks_->reduced_at.end(), 0);
+            marks_->clock = 1;
+        }
+        marks_->narrowed_at[v] = marks_->clock;
+    }
     if (cascade)
         for (ConstraintId other : model_.constraints_of(v))
             if (other != by && !pending_in_sweep(other) && !(unary_settled_ && model_.core(other).unary_on_grid()))
@@ -139,7 +146,7 @@ bool Propagator::apply_real_n(ConstraintId id, const ConstraintCore& c, DomainSt
 }
 
 bool Propagator::unchanged_since_reduced(const ConstraintCore& c, ConstraintId id) const {
-    const uint64_t reduced = marks_->reduced_at[id];
+    const uint32_t reduced = marks_->reduced_at[id];
     if (reduced == 0) return false;
     for (int i = 0; i < c.arity; ++i)
         if (marks_->narrowed_at[c.vars[i]] > reduced) return false;

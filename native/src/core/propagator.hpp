@@ -60,9 +60,11 @@ public:
         // Change clock of the sweeps: when each variable was last narrowed, and when each
         // constraint was last reduced (0: it must be reduced again, its grid rounding was
         // inexact). Monotonic across runs, so values left from an earlier run are all older.
-        uint64_t clock = 0;
-        std::vector<uint64_t> narrowed_at;  // per variable
-        std::vector<uint64_t> reduced_at;   // per constraint
+        // 32 bits keep these arrays small (the sweeps stream them); when the clock wraps both
+        // are cleared, which only makes the sweeps reduce more, never less.
+        uint32_t clock = 0;
+        std::vector<uint32_t> narrowed_at;  // per variable
+        std::vector<uint32_t> reduced_at;   // per constraint
     };
 
 private:
