@@ -14,9 +14,10 @@ foreach(area core requirements check)
     target_include_directories(mien_${area}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(mien_${area}_tests PRIVATE
       MIEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MIEN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
-    # Labelled "native" (the sanitizer run takes these) and by area, so `ctest -L check`
-    # runs everything about checking.
+    # Labelled "native.<area>": ctest -L takes a regular expression, so `-L native` selects
+    # every area (the sanitizer run takes these) and `-L check` everything about checking.
+    # One label, because gtest_discover_tests flattens a list of them into separate words.
     gtest_discover_tests(mien_${area}_tests TEST_PREFIX "native.${area}." DISCOVERY_TIMEOUT 60
-      PROPERTIES LABELS "native;${area}")
+      PROPERTIES LABELS "native.${area}")
   endif()
 endforeach()

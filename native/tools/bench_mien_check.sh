@@ -5,7 +5,8 @@
 #   native/tools/bench_mien_check.sh [MIEN_CHECK] [RUNS]
 #
 # MIEN_CHECK defaults to mien-check on PATH; RUNS (default 5) runs per case, the median and the
-# minimum wall time are printed, with user+sys CPU time. Needs python3 and, for the .blend
+# minimum wall time are printed, with user+sys CPU time. The capture's .blend is timed with
+# mien-check's short Blender start (the default) and with a usual one (MIEN_BLENDER_FULL_START=1). Needs python3 and, for the .blend
 # cases, Blender ($MIEN_BLENDER or blender). Data: $MIEN_SHARED_DIR (default: ../shared beside
 # the source tree), requirements: examples/requirements/livelinkface-take.toml.
 set -euo pipefail
@@ -82,16 +83,21 @@ EOF
     || { echo "bench: making the Bezier .blend failed:"; tail -5 "$tmp/bezier.log"; exit 2; }
 fi
 
-bench() {  # label input...
+bench() {  # label input...   ($BENCH_ENV: NAME=value added to mien-check's environment)
   local label="$1"; shift
   python3 - "$runs" "$check" "$reqs" "$label" "$@" <<'EOF'
 import os, resource, statistics, subprocess, sys, time
 runs, check, reqs, label, inputs = int(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5:]
+env = dict(os.environ)
+if os.environ.get("BENCH_ENV"):
+    name, value = os.environ["BENCH_ENV"].split("=", 1)
+    env[name] = value
 walls, cpus, rc = [], [], None
 for _ in range(runs):
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
-    p = subprocess.run([check, *inputs, "--requirements", reqs], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    p = subprocess.run([check, *inputs, "--requirements", reqs], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                       env=env)
     walls.append(time.perf_counter() - t)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
@@ -108,13 +114,21 @@ bench "facial.csv (1913 rows)" "$data/facial.csv"
 bench "facial x10 .csv (19130 rows)" "$tmp/facial_x10.csv"
 if [ "$have_blender" = 1 ]; then
   bench "facial_30fps.blend" "$data/facial_30fps.blend"
+  BENCH_ENV=MIEN_BLENDER_FULL_START=1 bench "facial_30fps.blend, full start" "$data/facial_30fps.blend"
   bench "facial x10 .blend" "$tmp/facial_x10.blend"
   bench "facial Bezier .blend" "$tmp/facial_bezier.blend"
-  python3 - "$blender" <<'EOF'
-import subprocess, sys, time
-t = time.perf_counter()
-subprocess.run([sys.argv[1], "-b", "--factory-startup", "--python-expr", "pass"], capture_output=True)
-print("%-34s %6.3f s  (one run)" % ("blender start+quit alone", time.perf_counter() - t))
+  python3 - "$blender" "$runs" <<'EOF'
+import os, statistics, subprocess, sys, time
+walls, cpus = [], []
+for _ in range(int(sys.argv[2])):
+    t = time.perf_counter()
+    p = subprocess.Popen([sys.argv[1], "-b", "--factory-startup", "-noaudio", "--python-expr", "pass"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, _, ru = os.wait4(p.pid, 0)
+    walls.append(time.perf_counter() - t)
+    cpus.append(ru.ru_utime + ru.ru_stime)
+print("%-34s median %6.3f s  min %6.3f s  cpu %6.3f s" % ("blender start+quit alone (full)", statistics.median(walls),
+                                                          min(walls), statistics.median(cpus)))
 EOF
 else
   echo "no Blender ($blender): .blend cases not run"

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cctype>
 #include <chrono>
 #include <cerrno>
 #include <cmath>
@@ -32,10 +33,10 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "capi/handle.hpp"
-#include "check/bezier.hpp"
 #include "check/livelinkface.hpp"
 #include "core/error.hpp"
 #include "mien/mien.h"
@@ -56,7 +57,11 @@ struct ChannelData {
     std::string name;
     double value_min = 0, value_max = 1, neutral = 0;
     std::vector<double> times, values;
-    std::vector<double> sample_times, sample_values;
+    // .blend only, what the curve does between keys (mien_check_curves): the keys as
+    // (frame, value) pairs, Bezier handles and the interpolation of each segment when the curve
+    // has Bezier segments, and Blender's samples of the segments mien-check does not evaluate.
+    std::vector<double> co, handle_left, handle_right, samples;
+    std::vector<int32_t> interpolation;
 };
 
 struct Take {
@@ -185,6 +190,139 @@ std::vector<float> read_floats(const fs::path& path) {
     return out;
 }
 
+// ---- a short Blender start ------------------------------------------------------------------
+//
+// Blender 3.4 spends about half of a background start importing and registering the Python
+// of its user interface (scripts/startup: bl_ui, bl_operators, ...; Debian ships them without
+// compiled bytecode, and Blender writes none) and the factory add-ons (cycles, glTF, FBX, ...).
+// The export needs none of it: only bpy's own modules (scripts/modules). So mien-check points
+// BLENDER_SYSTEM_SCRIPTS at a folder of its own holding a link to the real scripts/modules and
+// one startup module that disables the factory add-ons before they are enabled. Everything the
+// export reads (open_mainfile, F-curves, keyframes, fc.evaluate) is Blender's C code, so the
+// numbers are the same (tested: the reports of a full and a short start are byte-identical).
+// When Blender's scripts folder cannot be found, or the short start does not reach the export
+// script, Blender is run as usual. $MIEN_BLENDER_FULL_START=1 always runs it as usual.
+
+constexpr const char* kNoAddonsStartup = R"(# Written by mien-check: a background export needs no add-ons.
+import bpy
+
+
+def register():
+    addons = bpy.context.preferences.addons
+    for addon in list(addons):
+        addons.remove(addon)
+
+
+def unregister():
+    pass
+)";
+
+bool is_blender_scripts_dir(const fs::path& dir) {
+    std::error_code ec;
+    return fs::is_regular_file(dir / "modules" / "bpy" / "__init__.py", ec) && fs::is_directory(dir / "startup" / "bl_ui", ec);
+}
+
+// The executable `name` resolves to (through $PATH when it has no slash), symlinks resolved.
+std::optional<fs::path> resolve_executable(const std::string& name) {
+    std::error_code ec;
+    auto usable = [&](const fs::path& p) { return fs::is_regular_file(p, ec) && access(p.c_str(), X_OK) == 0; };
+    fs::path found;
+    if (name.find('/') != std::string::npos) {
+        if (usable(name)) found = name;
+    } else if (const char* path = std::getenv("PATH")) {
+        std::stringstream dirs(path);
+        std::string dir;
+        while (std::getline(dirs, dir, ':'))
+            if (usable(fs::path(dir.empty() ? "." : dir) / name)) {
+                found = fs::path(dir.empty() ? "." : dir) / name;
+                break;
+            }
+    }
+    if (found.empty()) return std::nullopt;
+    fs::path real = fs::canonical(found, ec);
+    return ec ? std::nullopt : std::optional<fs::path>(real);
+}
+
+// Blender's own system scripts folder: $BLENDER_SYSTEM_SCRIPTS when set, else where the
+// layouts Blender is shipped in keep it next to the executable: BIN/X.Y/scripts (blender.org
+// builds), BIN/../share/blender/X.Y/scripts or BIN/../share/blender/scripts (distributions).
+// Nothing unless exactly one candidate holds bpy's modules and the startup scripts.
+std::optional<fs::path> blender_system_scripts(const std::string& blender) {
+    if (const char* env = std::getenv("BLENDER_SYSTEM_SCRIPTS"); env && *env)
+        return is_blender_scripts_dir(env) ? std::optional<fs::path>(env) : std::nullopt;
+    std::optional<fs::path> exe = resolve_executable(blender);
+    if (!exe) return std::nullopt;
+    const fs::path bin = exe->parent_path();
+    std::vector<fs::path> found;
+    auto versioned = [&](const fs::path& dir) {
+        std::error_code ec;
+        for (const auto& entry : fs::directory_iterator(dir, ec)) {
+            const std::string name = entry.path().filename().string();
+            const size_t dot = name.find('.');
+            bool version = dot != std::string::npos && dot > 0 && dot + 1 < name.size() &&
+                           std::all_of(name.begin(), name.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)) || c == '.'; });
+            if (version && is_blender_scripts_dir(entry.path() / "scripts")) found.push_back(entry.path() / "scripts");
+        }
+    };
+    versioned(bin);
+    versioned(bin / ".." / "share" / "blender");
+    if (is_blender_scripts_dir(bin / ".." / "share" / "blender" / "scripts")) found.push_back(bin / ".." / "share" / "blender" / "scripts");
+    if (found.size() != 1) return std::nullopt;
+    std::error_code ec;
+    fs::path real = fs::canonical(found.front(), ec);
+    return ec ? std::nullopt : std::optional<fs::path>(real);
+}
+
+// Lays out the short start's scripts folder in `dir`; false (and nothing to use) on failure.
+bool make_short_start_scripts(const fs::path& system_scripts, const fs::path& dir) {
+    std::error_code ec;
+    fs::create_directories(dir / "startup", ec);
+    if (ec) return false;
+    fs::create_directory_symlink(system_scripts / "modules", dir / "modules", ec);
+    if (ec) return false;
+    std::ofstream out(dir / "startup" / "mien_check_no_addons.py");
+    out << kNoAddonsStartup;
+    out.close();
+    return static_cast<bool>(out);
+}
+
+// Runs Blender with `args`, stdout and stderr into `log`; `extra_env` ("NAME=value") added to
+// this process's environment. Returns waitpid's status.
+int run_blender(const std::vector<std::string>& args, const std::vector<std::string>& extra_env, const fs::path& log) {
+    std::vector<std::string> env_strings = extra_env;
+    for (char** e = environ; *e; ++e) {
+        std::string_view entry(*e);
+        bool replaced = std::any_of(extra_env.begin(), extra_env.end(), [&](const std::string& x) {
+            return entry.substr(0, entry.find('=') + 1) == std::string_view(x).substr(0, x.find('=') + 1);
+        });
+        if (!replaced) env_strings.emplace_back(entry);
+    }
+    std::vector<char*> envp;
+    for (auto& e : env_strings) envp.push_back(e.data());
+    envp.push_back(nullptr);
+    std::vector<std::string> args_copy = args;
+    std::vector<char*> argv;
+    for (auto& a : args_copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+    pid_t pid = 0;
+    int rc = posix_spawnp(&pid, args.front().c_str(), &actions, nullptr, argv.data(), envp.data());
+    posix_spawn_file_actions_destroy(&actions);
+    if (rc != 0)
+        throw InputError(fmt::format("cannot run Blender '{}': {} (install Blender or set $MIEN_BLENDER)", args.front(),
+                                     std::strerror(rc)));
+    int status = 0;
+    while (waitpid(pid, &status, 0) < 0) {
+        if (errno != EINTR) throw InputError(fmt::format("waiting for Blender failed: {}", std::strerror(errno)));
+    }
+    return status;
+}
+
 // Runs one Blender for all .blend inputs; returns each input's export (or error).
 std::map<std::string, Export> export_blends(const std::vector<std::string>& paths, const std::optional<std::string>& object,
                                           int samples_per_frame) {
@@ -208,8 +346,9 @@ std::map<std::string, Export> export_blends(const std::vector<std::string>& path
         }
     } cleanup{tmp};
 
+    const fs::path ready = tmp / "ready";  // the export script writes it once bpy works
     std::vector<std::string> args = {blender, "--background", "-noaudio", "--factory-startup", "--disable-autoexec",
-                                     "--python-exit-code", "3", "--python", script.string(), "--"};
+                                     "--python-exit-code", "3", "--python", script.string(), "--", "--ready", ready.string()};
     if (object) {
         args.push_back("--object");
         args.push_back(*object);
@@ -225,24 +364,20 @@ std::map<std::string, Export> export_blends(const std::vector<std::string>& path
     }
     fs::path log = tmp / "blender.log";
 
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    pid_t pid = 0;
-    int rc = posix_spawnp(&pid, blender.c_str(), &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0)
-        throw InputError(fmt::format("cannot run Blender '{}': {} (install Blender or set $MIEN_BLENDER)", blender,
-                                     std::strerror(rc)));
     int status = 0;
-    while (waitpid(pid, &status, 0) < 0) {
-        if (errno != EINTR) throw InputError(fmt::format("waiting for Blender failed: {}", std::strerror(errno)));
+    bool short_start = false;
+    const char* full = std::getenv("MIEN_BLENDER_FULL_START");
+    if (!(full && *full && std::strcmp(full, "0") != 0)) {
+        std::optional<fs::path> system_scripts = blender_system_scripts(blender);
+        const fs::path scripts = tmp / "scripts";
+        if (system_scripts && make_short_start_scripts(*system_scripts, scripts)) {
+            status = run_blender(args, {"BLENDER_SYSTEM_SCRIPTS=" + scripts.string()}, log);
+            short_start = fs::exists(ready);
+            if (!short_start) timings.mark("short Blender start did not reach the export; running Blender as usual");
+        }
     }
+    if (!short_start) status = run_blender(args, {}, log);
+    if (timings.on) fmt::print(stderr, "mien-check: Blender started {}\n", short_start ? "short (bpy modules only)" : "as usual");
     std::string failure;
     if (WIFSIGNALED(status))
         failure = fmt::format("Blender was killed by signal {}", WTERMSIG(status));
@@ -270,33 +405,24 @@ std::map<std::string, Export> export_blends(const std::vector<std::string>& path
     return out;
 }
 
-// The curve between keys where it can leave the straight line: Bezier segments evaluated here
-// (their exact extremes), other segments as Blender sampled them; one list by frame.
-void between_key_samples(ChannelData& ch, const float* handles, size_t n, const float* samples, size_t m) {
-    std::vector<std::pair<double, double>> points;
-    for (size_t i = 0; i < m; ++i) points.emplace_back(samples[2 * i], samples[2 * i + 1]);
-    if (handles) {
-        constexpr int kBezier = 2;  // Keyframe.interpolation
-        const float* interp = handles;
-        const float* left = handles + n;
-        const float* right = handles + 3 * n;
-        std::vector<double> frames, values;
-        for (size_t k = 0; k + 1 < n; ++k) {
-            if (static_cast<int>(interp[k]) != kBezier) continue;
-            mien::BezierSegment g{ch.times[k],     ch.values[k],     right[2 * k],     right[2 * k + 1],
-                                  left[2 * k + 2], left[2 * k + 3], ch.times[k + 1], ch.values[k + 1]};
-            frames.clear();
-            values.clear();
-            mien::bezier_extremes(g, frames, values);
-            for (size_t i = 0; i < frames.size(); ++i) points.emplace_back(frames[i], values[i]);
-        }
+// The curve between keys as exported (mien_check_export.py): interpolation, left handles and
+// right handles (5 n floats) when it has Bezier segments, and Blender's samples (2 m floats).
+void between_keys(ChannelData& ch, const float* handles, size_t n, const float* samples, size_t m) {
+    if (!handles && m == 0) return;  // straight lines between keys
+    for (size_t i = 0; i < m; ++i) {
+        // Frames stored as float32 can round onto the previous sample's far from frame 0.
+        if (!ch.samples.empty() && !(samples[2 * i] > ch.samples[ch.samples.size() - 2])) continue;
+        ch.samples.push_back(samples[2 * i]);
+        ch.samples.push_back(samples[2 * i + 1]);
     }
-    std::sort(points.begin(), points.end());
-    for (const auto& [t, v] : points) {
-        if (!ch.sample_times.empty() && !(t > ch.sample_times.back())) continue;
-        ch.sample_times.push_back(t);
-        ch.sample_values.push_back(v);
+    for (size_t k = 0; k < n; ++k) {
+        ch.co.push_back(ch.times[k]);
+        ch.co.push_back(ch.values[k]);
     }
+    if (!handles) return;  // a curve with F-modifiers, or only easing segments: Blender's samples
+    for (size_t k = 0; k < n; ++k) ch.interpolation.push_back(static_cast<int32_t>(handles[k]));  // the enum, as floats
+    ch.handle_left.assign(handles + n, handles + 3 * n);
+    ch.handle_right.assign(handles + 3 * n, handles + 5 * n);
 }
 
 Take take_from_export(const Export& x, std::optional<double> fps) {
@@ -331,7 +457,7 @@ Take take_from_export(const Export& x, std::optional<double> fps) {
                 ch.times.push_back(p[2 * i]);
                 ch.values.push_back(p[2 * i + 1]);
             }
-            between_key_samples(ch, handles ? p + 2 * n : nullptr, n, p + 2 * n + (handles ? 5 * n : 0), m);
+            between_keys(ch, handles ? p + 2 * n : nullptr, n, p + 2 * n + (handles ? 5 * n : 0), m);
             take.channels.push_back(std::move(ch));
         }
         for (const auto& n : j.at("notes")) take.notes.push_back(n.get<std::string>());
@@ -417,13 +543,19 @@ json check_take(const Take& take, const std::vector<std::string>& requirement_fi
         keys += ch.times.size();
     }
     timings.mark("requirements loaded, keys set (templates expanded)");
+    // Between keys: Bezier segments evaluated exactly by the engine, the rest from Blender's samples.
+    std::vector<mien_check_curve> curves;
     for (size_t c = 0; c < take.channels.size(); ++c) {
         const auto& ch = take.channels[c];
-        if (ch.sample_times.empty()) continue;
-        expect(mien_check_samples(model.get(), ids[c], ch.sample_times.data(), ch.sample_values.data(),
-                                  static_cast<int32_t>(ch.sample_times.size())),
-               fmt::format("channel '{}': curve samples", ch.name));
+        if (ch.co.empty()) continue;
+        const bool handles = !ch.interpolation.empty();
+        curves.push_back({ids[c], static_cast<int32_t>(ch.co.size() / 2), ch.co.data(),
+                          handles ? ch.handle_left.data() : nullptr, handles ? ch.handle_right.data() : nullptr,
+                          handles ? ch.interpolation.data() : nullptr, static_cast<int32_t>(ch.samples.size() / 2),
+                          ch.samples.empty() ? nullptr : ch.samples.data()});
     }
+    expect(mien_check_curves(model.get(), curves.data(), static_cast<int32_t>(curves.size())),
+           fmt::format("the curves between keys of {}", take.object.empty() ? "the take" : "object '" + take.object + "'"));
     const char* report = nullptr;
     expect(mien_check_json(model.get(), &report), "check failed");
     json result = json::parse(report);

@@ -1,8 +1,11 @@
 # Export the shape-key animation of .blend files for mien-check (issue 5).
 #
-#   blender -b --factory-startup -Y --python mien_check_export.py -- \
+#   blender -b --factory-startup -Y --python mien_check_export.py -- [--ready PATH] \
 #       [--object NAME] [--samples-per-frame N] --job IN.blend OUT.json [--job ...]
 #
+# --ready PATH: an empty file written as soon as bpy works, before any job, so that mien-check
+# can tell a Blender that never got to run this script (its short start failed) from a job
+# that failed.
 # For each job, OUT.json gets either {"error": "..."} or the object's shape-key channels, and
 # OUT.json.bin their numbers as 32-bit floats (little-endian; what Blender stores), so that a
 # take of 100 000 keys costs no decimal printing and parsing. Per channel, JSON gives its name,
@@ -26,7 +29,7 @@ CONSTANT, LINEAR, BEZIER = 0, 1, 2  # Keyframe.interpolation enum order (Blender
 
 def parse_args(argv):
     args = argv[argv.index("--") + 1:] if "--" in argv else []
-    opts = {"object": None, "spf": 4, "jobs": []}
+    opts = {"object": None, "spf": 4, "jobs": [], "ready": None}
     i = 0
     while i < len(args):
         a = args[i]
@@ -35,6 +38,9 @@ def parse_args(argv):
             i += 2
         elif a == "--samples-per-frame":
             opts["spf"] = max(1, int(args[i + 1]))
+            i += 2
+        elif a == "--ready":
+            opts["ready"] = args[i + 1]
             i += 2
         elif a == "--job":
             opts["jobs"].append((args[i + 1], args[i + 2]))
@@ -190,6 +196,8 @@ def run_job(path, out_path, opts):
 
 def main():
     opts = parse_args(sys.argv)
+    if opts["ready"] and hasattr(bpy.utils, "escape_identifier") and hasattr(bpy.ops.wm, "open_mainfile"):
+        open(opts["ready"], "w").close()
     for path, out_path in opts["jobs"]:
         result = run_job(path, out_path, opts)
         # The JSON last: mien-check reads a job's .bin only once its JSON is there.

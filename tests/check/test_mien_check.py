@@ -366,6 +366,50 @@ class BlendTests(Scratch):
         self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
         self.assertIn("verified %d between-key peaks" % len(between), p.stdout)
 
+    def test_short_blender_start_gives_identical_reports(self):
+        # mien-check starts Blender without its UI scripts and add-ons (BLENDER_SYSTEM_SCRIPTS
+        # holding only bpy's modules): the reports must be byte for byte those of a usual start,
+        # on the real takes, on Bezier handles (exported) and on easing (sampled by fc.evaluate).
+        jaw = self.write("jaw.toml", 'set = "jaw"\n[[requirement]]\nname = "jaw range"\nscope = "channel"\n'
+                                     'channel = "jawOpen"\nconstraint = "v in [0, 0.95]"\n')
+        cases = [(REQS, [os.path.join(DATA, "facial_30fps.blend"), os.path.join(DATA, "apfel_30fps.blend")]),
+                 (jaw, [self.make_scene("overshoot"), self.make_scene("easing")])]
+        for k, (reqs, inputs) in enumerate(cases):
+            a, b = self.path("short%d.json" % k), self.path("full%d.json" % k)
+            short = run(*inputs, "--requirements", reqs, "--json", a, "--all", "--timings")
+            full = run(*inputs, "--requirements", reqs, "--json", b, "--all", "--timings",
+                       env={"MIEN_BLENDER_FULL_START": "1"})
+            self.assertEqual(short[0], 1, short[1] + short[2])
+            self.assertIn("Blender started short (bpy modules only)", short[2])
+            self.assertIn("Blender started as usual", full[2])
+            self.assertEqual(short[:2], full[:2])
+            with open(a, "rb") as fa, open(b, "rb") as fb:
+                self.assertEqual(fa.read(), fb.read())
+            with open(a, encoding="utf-8") as f:
+                entries = json.load(f)["inputs"]
+            if k == 0:
+                self.assertEqual([counts(e["violations"]) for e in entries], [EXPECTED["facial"], EXPECTED["apfel"]])
+            else:
+                self.assertEqual([e["samples"] > 0 and len(e["violations"]) > 0 for e in entries], [True, True])
+
+    def test_short_start_that_fails_falls_back_to_a_usual_start(self):
+        # A Blender whose scripts folder (found beside it) holds a broken bpy: the short start
+        # never reaches the export, so mien-check runs Blender as usual and the report is right.
+        real = shutil.which(BLENDER)
+        self.assertTrue(real, "no Blender: " + BLENDER)
+        os.makedirs(self.path("fake/bin"))
+        os.makedirs(self.path("fake/share/blender/scripts/modules/bpy"))
+        os.makedirs(self.path("fake/share/blender/scripts/startup/bl_ui"))
+        self.write("fake/share/blender/scripts/modules/bpy/__init__.py", "raise ImportError('not this Blender')\n")
+        wrapper = self.write("fake/bin/blender", '#!/bin/sh\nexec "%s" "$@"\n' % os.path.realpath(real))
+        os.chmod(wrapper, 0o755)
+        blend = os.path.join(DATA, "facial_30fps.blend")
+        rc, report, stdout, stderr = self.report(blend, extra=("--timings",), env={"MIEN_BLENDER": wrapper})
+        self.assertEqual(rc, 1, stdout + stderr)
+        self.assertIn("short Blender start did not reach the export; running Blender as usual", stderr)
+        self.assertIn("Blender started as usual", stderr)
+        self.assertEqual(counts(report["inputs"][0]["violations"]), EXPECTED["facial"])
+
     def test_blend_output_is_stable(self):
         blend = os.path.join(DATA, "apfel_30fps.blend")
         first = run(blend, "--requirements", REQS, "--json", self.path("a.json"), "--all")

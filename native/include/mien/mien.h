@@ -303,6 +303,49 @@ MIEN_API mien_status mien_check_json(mien_model *model, const char **out);
 MIEN_API mien_status mien_check_samples(mien_model *model, mien_channel_id channel,
                                         const double *times, const double *values, int32_t n);
 
+/* Keyframe interpolation of the segment that starts at a key, in Blender's
+ * Keyframe.interpolation order. Values above MIEN_INTERP_BEZIER are Blender's easing modes
+ * (SINE ... ELASTIC): the library does not evaluate them; the host sends their values as
+ * samples (mien_check_curve.samples). */
+#define MIEN_INTERP_CONSTANT 0
+#define MIEN_INTERP_LINEAR 1
+#define MIEN_INTERP_BEZIER 2
+
+/* One channel's F-curve as the host stores it, n keys (the channel's CPs, in time order):
+ *   co            2n doubles: frame, value of each key (as given to mien_channel_set_cps)
+ *   handle_left   2n doubles: frame, value of each key's left handle; may be null when no
+ *   handle_right  2n doubles  segment is Bezier
+ *   interpolation n values, MIEN_INTERP_*, of the segment from key i to key i + 1 (the last
+ *                 one is not used); null: no segment is evaluated by the library (a curve
+ *                 whose F-modifiers change it: send all of its values as samples)
+ *   samples       2m doubles: frame, value pairs the host evaluated itself (easing segments,
+ *                 F-modified curves), frames strictly increasing; m may be 0 (samples null). */
+typedef struct mien_check_curve {
+    mien_channel_id channel;
+    int32_t n;
+    const double *co;
+    const double *handle_left;
+    const double *handle_right;
+    const int32_t *interpolation;
+    int32_t m;
+    const double *samples;
+} mien_check_curve;
+
+/* Between-key check from the curves themselves, all channels in one call: for each curve, the
+ * exact extremes of every Bezier segment (evaluated as Blender 3.x-4.x evaluates them, handles
+ * longer than their segment shortened as Blender does) merged with its samples become the
+ * channel's between-key samples for the next mien_check_json, exactly as mien_check_samples
+ * would set them (a curve with no Bezier extreme and no sample removes them). Every curve is
+ * validated before anything changes; MIEN_ERROR_INVALID_ARGUMENT, naming the curve's index,
+ * its channel and the key or sample, when: n differs from the channel's CP count, or a key
+ * differs from its CP (the curve is not the one the CPs were set from); a number is NaN or
+ * infinite; keys or sample frames are not strictly increasing; a pointer that is needed is
+ * null; n or m is negative; an interpolation is negative; a Bezier segment's handle points
+ * away from it (a right handle before its key, a left handle after it); a channel comes
+ * twice. MIEN_ERROR_NOT_FOUND for an unknown channel. */
+MIEN_API mien_status mien_check_curves(mien_model *model, const mien_check_curve *curves,
+                                       int32_t count);
+
 /* Checking mode (on = 1): requirements posed afterwards never insert CPs (paired templates do
  * not align channels), so a take is checked exactly as it was loaded. Off (0) is the default. */
 MIEN_API mien_status mien_check_mode(mien_model *model, int32_t on);
