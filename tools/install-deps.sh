@@ -15,6 +15,7 @@ packages=(
   xvfb xauth mesa-utils libgl1-mesa-dri         # real-window tests
   python3-pytest python3-numpy python3-matplotlib python3-kiwisolver
   imagemagick                                   # screenshots to look at
+  tesseract-ocr tesseract-ocr-eng               # real-window tests read the panel (OCR)
 )
 
 missing=()

@@ -8,6 +8,7 @@ status and mien_last_error(). The library is looked up at $MIEN_LIBRARY, then in
 ``load_error()`` says what is wrong and how to fix it.
 """
 
+import array
 import ctypes
 import json
 import os
@@ -104,6 +105,17 @@ _pd = POINTER(c_double)
 _pi32 = POINTER(c_int32)
 _pi64 = POINTER(c_int64)
 
+# Keyframe interpolation of a segment (mien_check_curve.interpolation); above BEZIER: easing
+INTERP_CONSTANT = 0
+INTERP_LINEAR = 1
+INTERP_BEZIER = 2
+
+
+class CheckCurve(ctypes.Structure):
+    """mien_check_curve: one channel's F-curve for mien_check_curves."""
+    _fields_ = [("channel", c_int32), ("n", c_int32), ("co", _pd), ("handle_left", _pd),
+                ("handle_right", _pd), ("interpolation", _pi32), ("m", c_int32), ("samples", _pd)]
+
 # name: (restype, argtypes). restype None for void; c_int32 for mien_status.
 _SIGNATURES = {
     "mien_abi_version": (c_uint32, []),
@@ -160,12 +172,14 @@ _SIGNATURES = {
     "mien_actions_json": (c_int32, [_P, POINTER(c_char_p)]),
     "mien_check_json": (c_int32, [_P, POINTER(c_char_p)]),
     "mien_check_samples": (c_int32, [_P, c_int32, _pd, _pd, c_int32]),
+    "mien_check_curves": (c_int32, [_P, POINTER(CheckCurve), c_int32]),
     "mien_state_json": (c_int32, [_P, POINTER(c_char_p)]),
     "mien_state_restore": (c_int32, [_P, c_char_p]),
 }
 
 _lib = None
 _load_error = ""
+_load_tried = ""
 _library_path = ""
 
 
@@ -186,7 +200,7 @@ def candidate_paths():
 
 def load(path=None):
     """Load libmien once. Returns True on success; otherwise load_error() explains."""
-    global _lib, _load_error, _library_path
+    global _lib, _load_error, _load_tried, _library_path
     if _lib is not None and path is None:
         return True
     _lib = None
@@ -227,9 +241,10 @@ def load(path=None):
             continue
         _lib = lib
         _library_path = p
-        _load_error = ""
+        _load_error = _load_tried = ""
         return True
-    _load_error = ("libmien could not be loaded; tried " + "; ".join(tried) +
+    _load_tried = "libmien could not be loaded; tried " + "; ".join(tried)
+    _load_error = (_load_tried +
                    ". Fix: build it (cmake --build BUILD --target mien) and copy libmien.so "
                    "into the add-on's lib/ folder (%s), or set MIEN_LIBRARY to its path before "
                    "starting Blender, then press Reload Library in the Mien panel."
@@ -248,6 +263,12 @@ def available():
 
 def load_error():
     return _load_error
+
+
+def load_error_short():
+    """load_error() without the fix: what was tried and why it failed (for a report popup,
+    which shows one line; the panel and the console give the whole text)."""
+    return _load_tried or _load_error
 
 
 def library_path():
@@ -280,6 +301,27 @@ def _dbl(values):
 def _i64(values):
     n = len(values)
     return (c_int64 * n)(*values) if n else (c_int64 * 1)()
+
+
+def _dbuf(values, keep):
+    """A double* over `values` (any sequence of numbers; array('d') is used as it is, other
+    arrays are converted in C), kept alive in `keep`; None for an empty or missing one."""
+    if values is None or len(values) == 0:
+        return None
+    a = values if isinstance(values, array.array) and values.typecode == "d" else array.array("d", values)
+    keep.append(a)
+    return ctypes.cast((c_double * len(a)).from_buffer(a), _pd)
+
+
+def _i32buf(values, keep):
+    if values is None:
+        return None
+    a = values if (isinstance(values, array.array) and values.itemsize == 4
+                   and values.typecode in "il") else array.array("i", values)
+    if len(a) == 0:
+        return None
+    keep.append(a)
+    return ctypes.cast((c_int32 * len(a)).from_buffer(a), _pi32)
 
 
 def policy_struct(flags=BLOCK_LOCAL, window=24.0):
@@ -543,6 +585,28 @@ class Model:
     def check_samples(self, channel, times, values):
         self._check("mien_check_samples", self._lib.mien_check_samples(
             self._h, channel, _dbl(times), _dbl(values), len(times)))
+
+    def check_curves(self, curves):
+        """Between-key check from F-curves, every channel in one mien_check_curves call: the
+        exact extremes of their Bezier segments and the given samples are checked by the next
+        check(). curves: (channel, co, handle_left, handle_right, interpolation, samples) each;
+        co, the handles and samples flat [frame, value, ...] sequences (array('f') from
+        foreach_get is fine), the handles and interpolation None when no segment is evaluated
+        natively (interpolation INTERP_*, one per key), samples possibly empty."""
+        curves = list(curves)
+        keep = []
+        arr = (CheckCurve * max(len(curves), 1))()
+        for i, (channel, co, hl, hr, interp, samples) in enumerate(curves):
+            c = arr[i]
+            c.channel = channel
+            c.n = len(co) // 2
+            c.co = _dbuf(co, keep)
+            c.handle_left = _dbuf(hl, keep)
+            c.handle_right = _dbuf(hr, keep)
+            c.interpolation = _i32buf(interp, keep)
+            c.m = len(samples) // 2 if samples is not None else 0
+            c.samples = _dbuf(samples, keep)
+        self._check("mien_check_curves", self._lib.mien_check_curves(self._h, arr, len(curves)))
 
     # ---- persistence ----
     def state_json(self):

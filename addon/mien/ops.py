@@ -12,7 +12,6 @@ from bpy_extras.io_utils import ImportHelper
 from . import engine, logic, runtime
 from .session import read_fcurve
 
-BEZIER = 2  # Keyframe.interpolation as read by foreach_get
 SAMPLES_PER_SEGMENT = 8
 
 
@@ -73,7 +72,7 @@ class MIEN_OT_reload_library(bpy.types.Operator):
             self.report({'INFO'}, "Mien %s loaded from %s" % (engine.version_string(),
                                                               engine.library_path()))
             return {'FINISHED'}
-        self.report({'ERROR'}, engine.load_error())
+        self.report({'ERROR'}, engine.load_error_short() + " (the Mien panel says how to fix it)")
         print("Mien: " + engine.load_error())
         return {'CANCELLED'}
 
@@ -397,39 +396,57 @@ def _fill_violations(props, report, session):
     props.violations_index = -1
 
 
-def sample_between_keys(s, channels):
-    """Feed sampled Bezier segments of these channels to mien_check_samples."""
-    for i in channels:
-        ch = s.channels[i]
+def sample_between_keys(s, channels, progress=None):
+    """Send the curves of these channels between their keys to the engine (one
+    mien_check_curves call): the next check reports each exact Bezier peak."""
+    def curve_of(ch):
+        """One channel's F-curve for engine.Model.check_curves, read with foreach_get: the keys,
+        and the handles and interpolation of its segments. Bezier segments are evaluated exactly by
+        the engine; easing segments (BACK, ELASTIC, ...) are sampled here with fc.evaluate, and so is
+        every segment of a curve whose F-modifiers change it. None when nothing can leave the
+        straight line between its keys."""
         fc = ch.fcurve
-        if fc is None or ch.good is None or ch.good.n < 2:
-            continue
         kp = fc.keyframe_points
         n = len(kp)
-        interp = [0] * n
+        if n < 2:
+            return None
+        co, _, hl, hr = read_fcurve(fc)
+        interp = array.array("i", bytes(4 * n))
         kp.foreach_get("interpolation", interp)
-        co = ch.good.co
-        ts, vs = [], []
-        for j in range(n - 1):
-            if interp[j] != BEZIER:
+        modified = any(not m.mute for m in fc.modifiers)
+        curved = [j for j in range(n - 1) if modified or interp[j] > engine.INTERP_LINEAR]
+        if not curved:
+            return None
+        samples = array.array("d")
+        for j in curved:
+            if not modified and interp[j] == engine.INTERP_BEZIER:
                 continue
             t0, t1 = co[2 * j], co[2 * j + 2]
             for k in range(1, SAMPLES_PER_SEGMENT):
                 t = t0 + (t1 - t0) * k / SAMPLES_PER_SEGMENT
-                ts.append(t)
-                vs.append(fc.evaluate(t))
-        if ts:
-            s.model.check_samples(ch.cid, ts, vs)
+                samples.append(t)
+                samples.append(fc.evaluate(t))
+        if modified:
+            return (ch.cid, co, None, None, None, samples)
+        return (ch.cid, co, hl, hr, interp, samples)
+
+    curves = []
+    for k, i in enumerate(channels):
+        ch = s.channels[i]
+        if ch.fcurve is not None and ch.good is not None and ch.good.n >= 2:
+            curve = curve_of(ch)
+            # without a curve, the channel's samples of an earlier call are removed
+            curves.append(curve if curve is not None else (ch.cid, ch.good.co, None, None, None, None))
+        if progress:
+            progress(k + 1, len(channels))
+    s.model.check_curves(curves)
 
 
 def run_check(s, props, progress=None):
     runtime.flush()
     s.resolve()
     todo = [i for i, ch in enumerate(s.channels) if ch.fcurve is not None]
-    for k, i in enumerate(todo):
-        sample_between_keys(s, [i])
-        if progress:
-            progress(k + 1, len(todo))
+    sample_between_keys(s, todo, progress)
     report = s.model.check()
     _fill_violations(props, report, s)
     return report

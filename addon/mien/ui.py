@@ -11,6 +11,11 @@ class MIEN_UL_violations(bpy.types.UIList):
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
         row = layout.row(align=True)
+        if context.region and context.region.width < 450 * context.preferences.system.ui_scale:
+            # a narrow sidebar: one label (two would each get half the row and clip); the box
+            # under the list gives the rest of the chosen row
+            row.label(text="%s, f %s" % (item.requirement, item.frames), icon='ERROR')
+            return
         row.label(text=item.requirement, icon='ERROR')
         row.label(text=item.source)
         row.label(text=item.channels)
@@ -18,28 +23,54 @@ class MIEN_UL_violations(bpy.types.UIList):
         row.label(text="%.4g not in [%.4g, %.4g]" % (item.measured, item.allowed_lo, item.allowed_hi))
 
 
-def _library_box(layout):
+def _library_box(layout, context):
     if engine.available():
         return True
     box = layout.box()
     box.alert = True
     col = box.column(align=True)
-    col.label(text="Mien's engine (libmien) is not loaded", icon='ERROR')
+    for i, chunk in enumerate(_wrap(context, "Mien's engine (libmien) is not loaded", indent=44)):
+        col.label(text=chunk, icon='ERROR' if i == 0 else 'BLANK1')
     msg = engine.load_error() or "libmien has not been loaded yet"
-    for chunk in _wrap(msg, 48):
+    for chunk in _wrap(context, msg, indent=24):
         col.label(text=chunk)
     box.operator("mien.reload_library", icon='FILE_REFRESH')
     return False
 
 
-def _wrap(text, width):
-    words, line, out = text.split(), "", []
-    for w in words:
-        if len(line) + len(w) + 1 > width and line:
+def _wrap(context, text, indent=0):
+    """text cut into lines that fit the sidebar as it is now: a label longer than its row is
+    clipped in the middle ("Mien's engi... not loaded"), so lines are measured in pixels with
+    the UI font and long words (paths) are broken after a "/" or, failing that, anywhere.
+    indent: pixels the lines sit further in (a box)."""
+    import blf
+    scale = context.preferences.system.ui_scale
+    region = context.region
+    # the row is the region less the tab strip and the panel's margins (about 60 px at scale 1)
+    room = max(80.0, (region.width if region else 320) - (60 + indent) * scale)
+    blf.size(0, context.preferences.ui_styles[0].widget.points * scale)
+
+    def fits(s):
+        return blf.dimensions(0, s)[0] <= room
+
+    pieces = []
+    for word in text.split():
+        while not fits(word):
+            cut = len(word) - 1
+            while cut > 1 and not fits(word[:cut]):
+                cut -= 1
+            slash = word.rfind("/", 1, cut)
+            cut = slash + 1 if slash > 0 else cut
+            pieces.append((word[:cut], False))
+            word = word[cut:]
+        pieces.append((word, True))
+    out, line, space = [], "", False
+    for piece, ends_word in pieces:
+        joined = line + (" " if space else "") + piece if line else piece
+        if line and not fits(joined):
             out.append(line)
-            line = w
-        else:
-            line = (line + " " + w).strip()
+            joined = piece
+        line, space = joined, ends_word
     if line:
         out.append(line)
     return out
@@ -57,14 +88,15 @@ class MIEN_PT_main(_MienPanel, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
-        if not _library_box(layout):
+        if not _library_box(layout, context):
             return
         props = context.scene.mien
         obj = runtime.target_object(context)
         layout.prop(props, "enabled", toggle=True,
                     icon='LOCKED' if props.enabled else 'UNLOCKED')
         if obj is None:
-            layout.label(text="Select a mesh with shape keys", icon='INFO')
+            for i, chunk in enumerate(_wrap(context, "Select a mesh with shape keys", indent=20)):
+                layout.label(text=chunk, icon='INFO' if i == 0 else 'BLANK1')
             return
         s = runtime.get_session(context, create=props.enabled)
         col = layout.column(align=True)
@@ -72,22 +104,27 @@ class MIEN_PT_main(_MienPanel, bpy.types.Panel):
             err = runtime.session_error(obj)
             if err:
                 col.alert = True
-                for chunk in _wrap(err, 48):
+                for chunk in _wrap(context, err):
                     col.label(text=chunk)
             else:
-                col.label(text="%s: not read yet (turn enforcement on)" % obj.name)
+                for chunk in _wrap(context, "%s: not read yet (turn enforcement on)" % obj.name):
+                    col.label(text=chunk)
             return
         n_anim = sum(1 for ch in s.channels if ch.good is not None)
-        col.label(text="%s: %d channels, %d animated" % (obj.name, len(s.channels), n_anim))
+        for chunk in _wrap(context, "%s: %d channels, %d animated" % (obj.name, len(s.channels),
+                                                                     n_anim)):
+            col.label(text=chunk)
         if s.build_error:
             col.alert = True
-            for chunk in _wrap(s.build_error, 48):
+            for chunk in _wrap(context, s.build_error):
                 col.label(text=chunk)
         if s.status:
-            layout.label(text=s.status)
-        row = layout.row(align=True)
-        row.prop(props, "show_overlay", toggle=True, icon='OVERLAY')
-        row.prop(props, "show_insertion", toggle=True, icon='KEYFRAME')
+            col = layout.column(align=True)
+            for chunk in _wrap(context, s.status):
+                col.label(text=chunk)
+        col = layout.column(align=True)  # one per row: side by side both labels clip
+        col.prop(props, "show_overlay", toggle=True, icon='OVERLAY')
+        col.prop(props, "show_insertion", toggle=True, icon='KEYFRAME')
 
 
 class MIEN_PT_requirements(_MienPanel, bpy.types.Panel):
@@ -103,9 +140,9 @@ class MIEN_PT_requirements(_MienPanel, bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         s = runtime.get_session(context, create=False)
-        row = layout.row(align=True)
-        row.operator("mien.load_requirements", icon='FILEBROWSER')
-        row.operator("mien.load_requirements_text", text="From Text", icon='TEXT')
+        col = layout.column(align=True)
+        col.operator("mien.load_requirements", icon='FILEBROWSER')
+        col.operator("mien.load_requirements_text", text="From Text", icon='TEXT')
         try:
             info = s.model.requirements()
         except engine.MienError as e:
@@ -126,13 +163,17 @@ class MIEN_PT_requirements(_MienPanel, bpy.types.Panel):
             sources = sorted({r.get("source", "") for r in items})
             origins = sorted({r.get("origin", "") for r in items})
             row.label(text="%s (%d)" % (set_name or "(no set)", len(items)))
-            row.label(text=", ".join(sources))
+            col = box.column(align=True)
+            for chunk in _wrap(context, "source: " + ", ".join(sources), indent=12):
+                col.label(text=chunk)
             if origins:
-                box.label(text=", ".join(o for o in origins if o), icon='FILE')
+                for i, chunk in enumerate(_wrap(context, ", ".join(o for o in origins if o),
+                                                indent=32)):
+                    col.label(text=chunk, icon='FILE' if i == 0 else 'BLANK1')
         srcs = info.get("sources", [])
         if srcs:
+            layout.label(text="Sources:")
             row = layout.row(align=True)
-            row.label(text="Sources:")
             for src in srcs:
                 name = src.get("name", src) if isinstance(src, dict) else src
                 posed = src.get("posed", True) if isinstance(src, dict) else True
@@ -155,9 +196,8 @@ class MIEN_PT_policy(_MienPanel, bpy.types.Panel):
     def draw(self, context):
         props = context.scene.mien
         col = self.layout.column(align=True)
-        row = col.row(align=True)
-        row.prop(props, "block_local")
-        sub = row.row(align=True)
+        col.prop(props, "block_local")
+        sub = col.row(align=True)       # on its own row: beside the toggle both labels clip
         sub.active = props.block_local
         sub.prop(props, "window")
         col.prop(props, "block_left_to_right")
@@ -185,7 +225,7 @@ class MIEN_PT_expressions(_MienPanel, bpy.types.Panel):
         layout.prop(props, "expression")
         row = layout.row(align=True)
         row.prop(props, "expression_choice", expand=True)
-        sub = row.row(align=True)
+        sub = layout.row(align=True)
         sub.active = props.expression_choice == 'RANDOM'
         sub.prop(props, "seed")
         layout.prop(props, "intensity", slider=True)
@@ -230,7 +270,7 @@ class MIEN_PT_conflict(_MienPanel, bpy.types.Panel):
         props = context.scene.mien
         col = self.layout.column(align=True)
         col.alert = True
-        for chunk in _wrap(props.last_conflict or "No acceptable repair", 48):
+        for chunk in _wrap(context, props.last_conflict or "No acceptable repair"):
             col.label(text=chunk)
         if props.last_conflict_requirements:
             col.label(text="Requirements in the way:")
@@ -251,14 +291,16 @@ class MIEN_PT_check(_MienPanel, bpy.types.Panel):
     def draw(self, context):
         props = context.scene.mien
         layout = self.layout
+        layout.operator("mien.check", icon='VIEWZOOM')
         row = layout.row(align=True)
-        row.operator("mien.check", icon='VIEWZOOM')
         op = row.operator("mien.repair", text="Dry Run", icon='INFO')
         op.dry_run = True
         op = row.operator("mien.repair", text="Repair", icon='MODIFIER')
         op.dry_run = False
         if props.checked >= 0:
-            layout.label(text="%d violations in %d constraints" % (len(props.violations), props.checked))
+            for chunk in _wrap(context, "%d violations in %d constraints" % (len(props.violations),
+                                                                            props.checked)):
+                layout.label(text=chunk)
         if len(props.violations):
             layout.template_list("MIEN_UL_violations", "", props, "violations", props,
                                  "violations_index", rows=6)
@@ -267,18 +309,21 @@ class MIEN_PT_check(_MienPanel, bpy.types.Panel):
                 box = layout.box()
                 col = box.column(align=True)
                 col.label(text=v.requirement, icon='ERROR')
-                col.label(text="source %s, set %s, scope %s" % (v.source, v.set_name, v.scope))
-                col.label(text="channels: %s" % v.channels)
-                col.label(text="frames: %s" % v.frames)
-                col.label(text="measured %.5g, allowed [%.5g, %.5g]" % (v.measured, v.allowed_lo,
-                                                                       v.allowed_hi))
+                for line in ("source %s, set %s, scope %s" % (v.source, v.set_name or "(none)", v.scope),
+                             "channels: %s" % v.channels, "frames: %s" % v.frames,
+                             "measured %.5g, allowed [%.5g, %.5g]" % (v.measured, v.allowed_lo,
+                                                                      v.allowed_hi)):
+                    for chunk in _wrap(context, line, indent=12):
+                        col.label(text=chunk)
         if props.repair_summary:
             box = layout.box()
-            box.label(text=props.repair_summary)
             col = box.column(align=True)
+            for chunk in _wrap(context, props.repair_summary, indent=12):
+                col.label(text=chunk)
             for ln in props.repair_lines[:20]:
-                col.label(text="%s: %d keys, max dt %.3g, max dv %.4g" % (
-                    ln.channel, ln.keys, ln.largest_time, ln.largest_value))
+                for chunk in _wrap(context, "%s: %d keys, max dt %.3g, max dv %.4g" % (
+                        ln.channel, ln.keys, ln.largest_time, ln.largest_value), indent=12):
+                    col.label(text=chunk)
             if len(props.repair_lines) > 20:
                 col.label(text="... %d more channels" % (len(props.repair_lines) - 20))
 

@@ -51,6 +51,21 @@ class Results:
         os._exit(0 if self.failed == 0 and self.passed > 0 else 1)
 
 
+JAW_SMILE = {"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
+             "Smile": [(1, 0.1), (30, 1.0), (60, 0.1)]}
+
+
+def enforced_face(requirements, curves=None, window=24):
+    """The test face (tests/blender/conftest.make_face; JAW_SMILE unless curves), Live
+    Enforcement on with the given local window, the requirement text loaded."""
+    from conftest import load_requirements, make_face
+    make_face(curves or JAW_SMILE)
+    scene = bpy.context.scene
+    scene.mien.window = window
+    scene.mien.enabled = True
+    load_requirements(runtime.get_session(), requirements)
+
+
 def graph_area():
     win = bpy.context.window_manager.windows[0]
     areas = [a for a in win.screen.areas if a.type == 'GRAPH_EDITOR']
@@ -91,6 +106,42 @@ def undo(win, x, y, redo=False):
     press(win, 'Z', x, y, ctrl=True, shift=redo, unicode='Z' if redo else 'z')
 
 
+def undo_redo(res, win, x, y, now, before, after, what):
+    """Ctrl+Z, then Ctrl+Shift+Z, with the mouse at (x, y): the first must show exactly
+    `before`, the second exactly `after` (all_keys() snapshots); now() reads the current one."""
+    undo(win, x, y)
+    yield 1.0
+    got = now()
+    res.check(got == before, "%s: one Ctrl+Z restores the state before exactly (%s)"
+              % (what, describe_difference(before, got)))
+    undo(win, x, y, redo=True)
+    yield 1.0
+    got = now()
+    res.check(got == after, "%s: Ctrl+Shift+Z brings back the state after exactly (%s)"
+              % (what, describe_difference(after, got)))
+
+
+KEY_NAMES = {"0": 'ZERO', "1": 'ONE', "2": 'TWO', "3": 'THREE', "4": 'FOUR', "5": 'FIVE',
+             "6": 'SIX', "7": 'SEVEN', "8": 'EIGHT', "9": 'NINE', ".": 'PERIOD', "-": 'MINUS'}
+
+
+def type_number(win, x, y, text, shot=None):
+    """Type a number into the field under (x, y): Enter over a number field starts editing its
+    text, Ctrl+A selects it, the digits replace it, Enter confirms. shot: a screenshot's name,
+    taken before the confirming Enter."""
+    press(win, 'RET', x, y)
+    yield 0.3
+    press(win, 'A', x, y, ctrl=True)
+    for ch in text:
+        ev(win, KEY_NAMES[ch], 'PRESS', x, y, unicode=ch)
+        ev(win, KEY_NAMES[ch], 'RELEASE', x, y)
+        yield 0.05
+    if shot:
+        screenshot(win, shot)
+    press(win, 'RET', x, y)
+    yield 0.5
+
+
 def screenshot(win, name):
     os.makedirs(SHOTS, exist_ok=True)
     path = os.path.join(SHOTS, name)
@@ -122,6 +173,86 @@ def color_near(px, x, y, rgb, tol=0.12, radius=3):
     patch = px[max(0, y - radius):y + radius + 1, max(0, x - radius):x + radius + 1, :3]
     d = numpy.abs(patch - numpy.array(rgb, dtype=numpy.float32)).max(axis=2)
     return int((d <= tol).sum())
+
+
+def ocr_words(px, x0, y0, w, h, rotate=False, scale=4):
+    """Words tesseract reads in the window rectangle (x0, y0, w, h) of a load_png() array:
+    [(text, confidence, x, y)] with (x, y) the word's centre in window coordinates. rotate=True
+    reads text that runs top to bottom (the sidebar's tabs). Blender draws light text on dark
+    grey: the patch is turned to grey, inverted and enlarged so tesseract reads small UI text."""
+    import numpy
+    import subprocess
+    import tempfile
+    x0, y0, w, h = int(x0), int(y0), int(w), int(h)
+    patch = px[y0:y0 + h, x0:x0 + w, :3][::-1]          # rows from the top, as in an image
+    grey = 1.0 - (0.2126 * patch[..., 0] + 0.7152 * patch[..., 1] + 0.0722 * patch[..., 2])
+    if rotate:
+        grey = numpy.rot90(grey, k=-1)                   # clockwise: the text runs left to right
+    grey = numpy.repeat(numpy.repeat(grey, scale, axis=0), scale, axis=1)
+    rows, cols = grey.shape
+    data = (numpy.clip(grey, 0.0, 1.0) * 255).astype(numpy.uint8)
+    with tempfile.TemporaryDirectory() as d:
+        pgm = os.path.join(d, "patch.pgm")
+        with open(pgm, "wb") as f:
+            f.write(b"P5 %d %d 255\n" % (cols, rows))
+            f.write(data.tobytes())
+        out = subprocess.run(["tesseract", pgm, "-", "--psm", "11", "tsv"], capture_output=True,
+                             text=True, timeout=120, check=True).stdout
+    words = []
+    for line in out.splitlines()[1:]:
+        f = line.split("\t")
+        if len(f) < 12 or not f[11].strip():
+            continue
+        left, top, ww, hh = (int(v) / scale for v in f[6:10])
+        cx, cy = left + ww / 2, top + hh / 2             # in the (rotated) patch, from its top
+        if rotate:
+            x, y = x0 + cy, y0 + cx
+        else:
+            x, y = x0 + cx, y0 + (h - 1 - cy)
+        words.append((f[11].strip(), float(f[10]), x, y))
+    return words
+
+
+def words_text(words):
+    """The words of ocr_words() as one string."""
+    return " ".join(w for w, _, _, _ in words)
+
+
+def click(win, x, y, away=None):
+    """A left click at (x, y); away: a point to move the mouse to afterwards (no tooltip or
+    highlight left in a screenshot)."""
+    ev(win, 'MOUSEMOVE', 'NOTHING', x, y)
+    ev(win, 'LEFTMOUSE', 'PRESS', x, y)
+    ev(win, 'LEFTMOUSE', 'RELEASE', x, y)
+    yield 1.0
+    if away:
+        ev(win, 'MOUSEMOVE', 'NOTHING', *away)
+        yield 0.5
+
+
+def open_sidebar_tab(win, area, name):
+    """Click the tab `name` of the area's sidebar (Blender 3.4 has no Region.active_panel_category
+    to set it): the tabs are drawn top to bottom along the sidebar's right edge, so the test reads
+    them with OCR and clicks the word. Returns (found, the tabs read)."""
+    area.spaces.active.show_region_ui = True
+    yield 0.5
+    ui = next(r for r in area.regions if r.type == 'UI')
+    path = screenshot(win, "sidebar_tabs.png")
+    strip = int(round(22 * bpy.context.preferences.system.ui_scale))
+    tabs = ocr_words(load_png(path), ui.x + ui.width - strip, ui.y, strip, ui.height, rotate=True)
+    hits = [w for w in tabs if w[0].lower() == name.lower()]
+    if not hits:
+        return False, words_text(tabs)
+    tab = max(hits, key=lambda w: w[1])
+    yield from click(win, tab[2], tab[3],
+                     away=(area.x + area.width // 3, area.y + area.height // 2))
+    return True, words_text(tabs)
+
+
+def region_text(win, area, region, name):
+    """Screenshot of the window and the words OCR reads in one region: (path, words)."""
+    path = screenshot(win, name)
+    return path, ocr_words(load_png(path), region.x, region.y, region.width, region.height)
 
 
 def view_all(win, area):

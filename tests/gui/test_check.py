@@ -43,12 +43,8 @@ def scenario(res):
     with bpy.context.temp_override(window=win, area=area, region=reg):
         r = bpy.ops.mien.load_requirements('EXEC_DEFAULT', True, filepath=REQS)
     res.check(r == {'FINISHED'}, "requirements loaded (%s)" % r)
-    ui = next(r for r in area.regions if r.type == 'UI')
-    try:
-        ui.active_panel_category = "Mien"
-    except (AttributeError, TypeError) as e:
-        print("sidebar tab not switchable here:", e)
-    yield 0.5
+    found, tabs = yield from common.open_sidebar_tab(win, area, "Mien")
+    res.check(found, "the Mien tab of the sidebar was opened (tabs read: %s)" % tabs)
     before = all_keys(O())
 
     # ---- 1. Check, modal with progress
@@ -98,7 +94,29 @@ def scenario(res):
     res.check(t_left < frame < t_right and 20 < t_right - t_left < 200,
               "the Graph Editor shows the violation with its surroundings (frames %.1f-%.1f)"
               % (t_left, t_right))
-    screenshot(win, "check_row_chosen.png")
+    shot = screenshot(win, "check_row_chosen.png")
+    # what the Check and Repair panel shows, read from the screen (the tab is below the sets,
+    # the policy and the list of rows): the count, the rows and the chosen row's details
+    ui = next(r for r in area.regions if r.type == 'UI')
+    text = common.words_text(common.ocr_words(common.load_png(shot), ui.x, ui.y, ui.width,
+                                              ui.height))
+    # the chosen row's details are below the bottom of the sidebar: scroll down as a user would
+    sx, sy = ui.x + ui.width // 2, ui.y + ui.height // 2
+    for _ in range(20):
+        ev(win, 'WHEELDOWNMOUSE', 'PRESS', sx, sy)
+        yield 0.05
+    ev(win, 'MOUSEMOVE', 'NOTHING', reg.x + reg.width // 2, reg.y + reg.height // 2)
+    yield 0.5
+    shot = screenshot(win, "check_row_details.png")
+    text += " " + common.words_text(common.ocr_words(common.load_png(shot), ui.x, ui.y, ui.width,
+                                                     ui.height))
+    print("panel after choosing a row:", text, flush=True)
+    want = ["%d violations in %d" % (len(scene.mien.violations), scene.mien.checked),
+            "slider range, f %d" % frame, "channels: %s" % v.channels, "frames: %s" % frame]
+    missing = [w for w in want if w.lower() not in text.lower()]
+    res.check(not missing, "the panel shows the count, the rows and the chosen row (missing %s "
+              "in %r)" % (missing, text))
+    res.check("..." not in text, "no label of the Mien tab is clipped at the default sidebar width")
 
     # ---- 3. dry run, then Repair as one undo step
     bpy.ops.ed.undo_push(message="checked")

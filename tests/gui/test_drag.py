@@ -100,15 +100,23 @@ def scenario(res):
         res.check(n >= 9, "%s (%d pixels)" % (what, n))
     # the insertion region of the active channel (paper Figure 8) and the Mien sidebar tab
     bpy.context.scene.mien.show_insertion = True
-    ui = next(r for r in area.regions if r.type == 'UI')
-    try:
-        ui.active_panel_category = "Mien"
-    except (AttributeError, TypeError) as e:
-        print("sidebar tab not switchable here:", e)
+    found, tabs = yield from common.open_sidebar_tab(win, area, "Mien")
+    res.check(found, "the Mien tab of the sidebar was opened (tabs read: %s)" % tabs)
     for r in area.regions:
         r.tag_redraw()
     yield 0.8
     shot = screenshot(win, "insertion_region.png")
+    # the panel as it reads on the screen after the drag
+    ui = next(r for r in area.regions if r.type == 'UI')
+    text = common.words_text(common.ocr_words(common.load_png(shot), ui.x, ui.y, ui.width,
+                                              ui.height))
+    print("panel after the drag:", text, flush=True)
+    want = ["Live Enforcement", "Face: 2 channels, 2 animated", "stopped at the feasible boundary",
+            "Blocking Policy", "Local Window"]
+    missing = [w for w in want if w.lower() not in text.lower()]
+    res.check(not missing, "the panel shows enforcement on, the object and the last edit's "
+              "result (missing %s in %r)" % (missing, text))
+    res.check("..." not in text, "no label of the Mien tab is clipped at the default sidebar width")
     # between the keys at 20 (0.3) and 60 (0.0) a new key may take values in [0, 0.3] only
     # (steps of at most 0.3 to both): the region is drawn at (50, 0.25), not at (50, 0.45)
     # (points off the curves and the bands)

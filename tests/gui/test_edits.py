@@ -16,7 +16,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
 from common import all_keys, ev, key_to_window, keys, press, screenshot, undo  # noqa: E402
 
-from conftest import JAW_STEP, REQ_KEY_GAP, load_requirements, make_face  # noqa: E402
+from conftest import JAW_STEP, REQ_KEY_GAP  # noqa: E402
 
 REQ = REQ_KEY_GAP + "\n" + JAW_STEP + '''
 [[requirement]]
@@ -55,13 +55,9 @@ def drag(win, x0, y0, x1, y1, steps=10):
 
 
 def scenario(res):
-    make_face({"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
-               "Smile": [(1, 0.1), (30, 0.6), (60, 0.1)],
-               "Brow": [(1, 0.0), (10, 0.25), (20, 0.5), (30, 0.25), (60, 0.0)]})
-    scene = bpy.context.scene
-    scene.mien.window = 24
-    scene.mien.enabled = True
-    load_requirements(common.runtime.get_session(), REQ)
+    common.enforced_face(REQ, {"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
+                               "Smile": [(1, 0.1), (30, 0.6), (60, 0.1)],
+                               "Brow": [(1, 0.0), (10, 0.25), (20, 0.5), (30, 0.25), (60, 0.0)]})
     win, area = common.graph_area()
     yield 1.0
     common.view_all(win, area)
@@ -88,12 +84,7 @@ def scenario(res):
     res.check(common.real_violations(s) == [], "A: every requirement holds")
     res.check(s.pending is None, "A: the edit was committed")
     after = all_keys(O())
-    undo(win, x, y)
-    yield 1.0
-    res.check(all_keys(O()) == before, "A: one Ctrl+Z restores the animation exactly")
-    undo(win, x, y, redo=True)
-    yield 1.0
-    res.check(all_keys(O()) == after, "A: Ctrl+Shift+Z brings the result back exactly")
+    yield from common.undo_redo(res, win, x, y, lambda: all_keys(O()), before, after, "A")
     undo(win, x, y)
     yield 1.0
 
@@ -137,14 +128,7 @@ def scenario(res):
               "C: the jaw key stopped at its own boundary (%.4f)" % kj[1][1])
     res.check(common.real_violations(s) == [], "C: every requirement holds")
     after = all_keys(O())
-    undo(win, xb, yup)
-    yield 1.0
-    res.check(all_keys(O()) == before, "C: one Ctrl+Z restores both channels exactly")
-    undo(win, xb, yup, redo=True)
-    yield 1.0
-    now = all_keys(O())
-    res.check(now == after, "C: Ctrl+Shift+Z brings both back exactly (%s)" %
-              common.describe_difference(after, now))
+    yield from common.undo_redo(res, win, xb, yup, lambda: all_keys(O()), before, after, "C")
     undo(win, xb, yup)
     yield 1.0
 
@@ -165,12 +149,7 @@ def scenario(res):
     res.check(common.real_violations(s) == [], "D: every requirement holds after the delete")
     after = all_keys(O())
     screenshot(win, "edits_deleted.png")
-    undo(win, x, y)
-    yield 1.0
-    res.check(all_keys(O()) == before, "D: one Ctrl+Z restores the deleted key and its neighbours")
-    undo(win, x, y, redo=True)
-    yield 1.0
-    res.check(all_keys(O()) == after, "D: Ctrl+Shift+Z brings back the repaired delete exactly")
+    yield from common.undo_redo(res, win, x, y, lambda: all_keys(O()), before, after, "D")
 
 
     # ---- E. type a value into the sidebar's Active Keyframe > Value field
@@ -180,27 +159,17 @@ def scenario(res):
     x, y = key_to_window(area, 10, 0.2)
     click(win, x, y)
     yield 0.5
+    # the sidebar shows its first tab, F-Curve, since the key's curve is active (3.4 cannot set
+    # the tab from Python; common.open_sidebar_tab clicks one)
     ui = next(r for r in area.regions if r.type == 'UI')
-    try:
-        ui.active_panel_category = "F-Curve"
-    except (AttributeError, TypeError):
-        pass
     yield 0.5
     # the Value field: the layout of the F-Curve tab is fixed (factory settings, 1920x1080)
     fx, fy = ui.x + ui.width * 0.68, ui.y + ui.height - 253
     ev(win, 'MOUSEMOVE', 'NOTHING', fx, fy)
     yield 0.3
     screenshot(win, "edits_sidebar_hover.png")
-    press(win, 'RET', fx, fy)  # Enter over a number field starts editing its text
-    yield 0.3
-    press(win, 'A', fx, fy, ctrl=True)
-    for ch, t in (("0", 'ZERO'), (".", 'PERIOD'), ("9", 'NINE'), ("5", 'FIVE')):
-        ev(win, t, 'PRESS', fx, fy, unicode=ch)
-        ev(win, t, 'RELEASE', fx, fy)
-        yield 0.05
-    screenshot(win, "edits_sidebar_typing.png")
-    press(win, 'RET', fx, fy)
-    yield 1.0
+    yield from common.type_number(win, fx, fy, "0.95", shot="edits_sidebar_typing.png")
+    yield 0.5
     k = keys(O(), "JawOpen")
     s = common.runtime.get_session()
     res.check(abs(k[1][1] - 0.6) < 2e-3 and k[1][0] == 10.0,
@@ -210,16 +179,7 @@ def scenario(res):
     res.check(common.real_violations(s) == [], "E: every requirement holds")
     screenshot(win, "edits_sidebar_typed.png")
     after = all_keys(O())
-    undo(win, x, y)
-    yield 1.0
-    now = all_keys(O())
-    res.check(now == before, "E: one Ctrl+Z restores the value before typing (%s)" %
-              common.describe_difference(before, now))
-    undo(win, x, y, redo=True)
-    yield 1.0
-    now = all_keys(O())
-    res.check(now == after, "E: Ctrl+Shift+Z brings back the repaired value (%s)" %
-              common.describe_difference(after, now))
+    yield from common.undo_redo(res, win, x, y, lambda: all_keys(O()), before, after, "E")
 
 
 common.run(scenario)

@@ -13,9 +13,9 @@ import bpy
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import common  # noqa: E402
-from common import all_keys, ev, keys, screenshot, undo  # noqa: E402
+from common import all_keys, ev, keys, screenshot  # noqa: E402
 
-from conftest import REQ_JAW_STEP, load_requirements, make_face  # noqa: E402
+from conftest import REQ_JAW_STEP  # noqa: E402
 
 REQ = REQ_JAW_STEP
 
@@ -30,12 +30,7 @@ def approx(a, b, tol=2e-3):
 
 
 def scenario(res):
-    make_face({"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
-               "Smile": [(1, 0.1), (30, 1.0), (60, 0.1)]})
-    scene = bpy.context.scene
-    scene.mien.window = 24
-    scene.mien.enabled = True
-    load_requirements(common.runtime.get_session(), REQ)
+    common.enforced_face(REQ)
     win, area = common.graph_area()
     yield 1.0
     common.view_all(win, area)
@@ -56,12 +51,7 @@ def scenario(res):
               "A: the key was inserted and its neighbours repaired (%s)" % k)
     after = all_keys(O())
     screenshot(win, "insert_repaired.png")
-    undo(win, x, y)
-    yield 1.0
-    res.check(all_keys(O()) == before, "A: one Ctrl+Z restores the state before the insert exactly")
-    undo(win, x, y, redo=True)
-    yield 1.0
-    res.check(all_keys(O()) == after, "A: Ctrl+Shift+Z brings back the repaired state exactly")
+    yield from common.undo_redo(res, win, x, y, lambda: all_keys(O()), before, after, "A")
     s = common.runtime.get_session()
     res.check(common.real_violations(s) == [], "A: every requirement holds after redo")
 
@@ -79,13 +69,7 @@ def scenario(res):
     s = common.runtime.get_session()
     res.check("no acceptable repair" in s.status, "B: the status says why (%s)" % s.status)
     screenshot(win, "insert_rejected.png")
-    undo(win, x, y)
-    yield 1.0
-    res.check(all_keys(O()) == before_b, "B: Ctrl+Z shows the state before the insert")
-    undo(win, x, y, redo=True)
-    yield 1.0
-    res.check(all_keys(O()) == before_b,
-              "B: Ctrl+Shift+Z does not bring the rejected key back")
+    yield from common.undo_redo(res, win, x, y, lambda: all_keys(O()), before_b, before_b, "B")
     scene = bpy.context.scene
     scene.mien.block_keep_values = False
     bpy.ops.ed.undo_push(message="no keep values")
@@ -106,12 +90,7 @@ def scenario(res):
     common.runtime.flush()
     res.check(common.real_violations(s) == [], "C: every requirement holds")
     after_c = all_keys(O())
-    undo(win, x, y)
-    yield 1.0
-    res.check(all_keys(O()) == before_c, "C: one Ctrl+Z restores the value before typing")
-    undo(win, x, y, redo=True)
-    yield 1.0
-    res.check(all_keys(O()) == after_c, "C: Ctrl+Shift+Z brings back the repaired value")
+    yield from common.undo_redo(res, win, x, y, lambda: all_keys(O()), before_c, after_c, "C")
 
 
 common.run(scenario)
