@@ -84,6 +84,6 @@ BENCHMARK(BM_FullPropagation)->Arg(100)->Arg(500)->Arg(1000)->Arg(2000)->Arg(400
 BENCHMARK(BM_DragStep)
     ->Arg(100)->Arg(500)->Arg(1000)->Arg(2000)->Arg(4000)
     ->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK(BM_SolveBest)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SolveBest)->Arg(100)->Arg(200)->Arg(400)->Arg(1000)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -52,7 +52,7 @@ void Propagator::narrowed(VarId v, ConstraintId by, bool cascade) {
         }
         marks_->narrowed_at[v] = marks_->clock;
     }
-    if (cascade)
+    if (cascade && !beyond_horizon(v))
         for (ConstraintId other : model_.constraints_of(v))
             if (other != by && !pending_in_sweep(other) && !(unary_settled_ && model_.core(other).unary_on_grid()))
                 enqueue(other);

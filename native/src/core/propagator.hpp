@@ -29,6 +29,17 @@ public:
     // Used to test subsets of requirements when explaining conflicts.
     void set_filter(std::function<bool(ConstraintId)> filter) { filter_ = std::move(filter); }
 
+    // During a search: a variable whose rank (its place in the search order; ranks indexed by
+    // variable) lies beyond `limit` is still narrowed, but its constraints are not queued. A
+    // search in time order would otherwise carry every choice down the rest of each channel
+    // (the ordering moves every later lower bound), making it quadratic in the take's length.
+    // Sound and complete all the same: domains only stay wider, and every constraint is
+    // reduced again when its last variable is chosen. Null switches it off.
+    void set_horizon(const std::vector<uint32_t>* rank, uint32_t limit) {
+        horizon_rank_ = rank;
+        horizon_limit_ = limit;
+    }
+
     // Enqueue constraints, then every constraint of the given variables.
     void enqueue(ConstraintId c);
     void enqueue_var(VarId v);
@@ -93,7 +104,12 @@ private:
     std::unique_ptr<Marks> marks_;
     uint32_t stamp_ = 0;
     bool in_sweep_ = false;
-    bool unary_settled_ = false;  // inside run_all, whose forward sweep reaches every constraint
+    bool unary_settled_ = false;
+    const std::vector<uint32_t>* horizon_rank_ = nullptr;
+    uint32_t horizon_limit_ = 0;
+    bool beyond_horizon(VarId v) const {
+        return horizon_rank_ && v < horizon_rank_->size() && (*horizon_rank_)[v] > horizon_limit_;
+    }  // inside run_all, whose forward sweep reaches every constraint
     PropagationStats stats_;
 };
 

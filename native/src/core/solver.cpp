@@ -19,20 +19,38 @@ struct ChoicePoint {
 
 SolveResult find_solution(const Model& model, DomainStore& store, Propagator& propagator,
                           const SolveRequest& request) {
-    (void)model;
     SolveResult result;
+    // A small search (a drag's repair) never meets the horizon: no ranks needed.
+    const uint32_t reach = request.horizon;
+    std::vector<uint32_t> rank;
+    if (reach > 0 && request.order.size() > reach) {
+        rank.assign(model.var_count(), 0);
+        for (size_t i = 0; i < request.order.size(); ++i) rank[request.order[i]] = static_cast<uint32_t>(i);
+    }
+    struct Horizon {
+        Propagator& propagator;
+        ~Horizon() { propagator.set_horizon(nullptr, 0); }
+    } horizon{propagator};
+    auto look_ahead_from = [&](size_t index) {
+        if (!rank.empty()) propagator.set_horizon(&rank, static_cast<uint32_t>(index) + reach);
+    };
     const size_t start_mark = store.mark();
     std::mt19937_64 rng(request.seed);
     std::vector<ChoicePoint> stack;
     stack.reserve(request.order.size());
     int64_t failures = 0;
 
+    // A variable propagation has fixed needs no choice, unless a horizon is on: it may then
+    // have been fixed beyond the horizon, with its constraints not reduced since. So it is
+    // chosen all the same (its one value), which reduces them, and a failure backtracks.
     auto next_open = [&](size_t from) {
+        if (!rank.empty()) return from;
         while (from < request.order.size() && store.is_point(request.order[from])) ++from;
         return from;
     };
     // Try the choice point's remaining alternatives; true when one propagates cleanly.
     auto advance = [&](ChoicePoint& cp) {
+        look_ahead_from(cp.order_index);
         while (cp.next < 3) {
             const uint8_t alt = cp.next++;
             int64_t lo = cp.lo, hi = cp.hi;
@@ -99,7 +117,9 @@ SolveResult find_solution(const Model& model, DomainStore& store, Propagator& pr
             store.undo(stack.back().mark);
             if (failures > request.budget) break;
         }
-        cursor = stack.back().order_index;
+        // Next, the same variable again if the branch taken was a side of the pick (a range).
+        const ChoicePoint& top = stack.back();
+        cursor = top.order_index + (store.is_point(top.var) ? 1 : 0);
     }
 }
 

@@ -23,6 +23,10 @@ struct SolveRequest {
     std::vector<VarId> order;
     // Preferred grid index per variable in `order` (Default/Best); ignored for Random.
     std::vector<int64_t> preferred;
+    // How many places of `order` ahead of the variable being chosen propagation reaches
+    // (Propagator::set_horizon): keeps a search in time order linear in the take's length.
+    // The answer does not depend on it (only how early a dead end shows); 0 is unlimited.
+    uint32_t horizon = 2048;
 };
 
 enum class SolveStatus : uint8_t { Solved, NoSolution, GaveUp };

@@ -206,6 +206,40 @@ TEST(Properties, PropagationIsSoundAndSearchComplete) {
     EXPECT_GT(unsolvable, 100);
 }
 
+// The search with the shortest propagation horizon (one variable ahead): it must still find a
+// solution exactly when one exists, and what it finds must satisfy every constraint.
+TEST(Properties, SearchWithAShortHorizonIsStillSoundAndComplete) {
+    int solved = 0;
+    for (uint64_t seed = 1; seed <= 1500; ++seed) {
+        Problem p = make_problem(seed);
+        auto solutions = brute_force(p.m, p.vars);
+        DomainStore store(p.m, DomainStore::Default::Base);
+        Propagator propagator(p.m);
+        if (propagator.run_all(store) != kNoConstraint) continue;  // the test above covers this
+        for (Choice choice : {Choice::Default, Choice::Random, Choice::Best}) {
+            SolveRequest request;
+            request.choice = choice;
+            request.seed = seed;
+            request.horizon = 1;
+            request.order = p.vars;
+            for (VarId v : p.vars) request.preferred.push_back(p.m.var(v).value);
+            const size_t mark = store.mark();
+            SolveResult result = find_solution(p.m, store, propagator, request);
+            ASSERT_NE(result.status, SolveStatus::GaveUp) << "seed " << seed;
+            ASSERT_EQ(result.status == SolveStatus::Solved, !solutions.empty()) << "seed " << seed << "\n" << describe(p.m);
+            if (result.status != SolveStatus::Solved) continue;
+            ++solved;
+            std::vector<std::pair<VarId, int64_t>> values;
+            for (VarId v : p.vars) values.push_back({v, store.lo(v)});
+            Model copy = p.m;
+            Edit::from_assignment(copy, values)->commit();
+            EXPECT_TRUE(all_satisfied(copy)) << "seed " << seed << "\n" << describe(copy);
+            store.undo(mark);
+        }
+    }
+    EXPECT_GT(solved, 300);
+}
+
 TEST(Properties, RepairsSatisfyBlockedStayAndExistWhenPossible) {
     int repaired = 0, refused = 0;
     const uint32_t policies[] = {MIEN_BLOCK_LOCAL, MIEN_BLOCK_LEFT_TO_RIGHT, MIEN_BLOCK_KEEP_TIMING,
