@@ -277,7 +277,7 @@ std::vector<CpChange> Edit::changes() const {
     std::unordered_map<CpId, size_t> index;
     for (const auto& [v, value] : result_) {
         const Variable& var = model_.var(v);
-        if (value == var.value) continue;
+        if (!changes(v, value)) continue;
         auto it = index.find(var.cp);
         if (it == index.end()) {
             index.emplace(var.cp, out.size());
@@ -316,7 +316,7 @@ void Edit::commit() {
     if (!has_result_) fail(MIEN_ERROR_INVALID_ARGUMENT, "the edit has no result to commit (no successful update)");
     std::vector<ChannelId> channels;
     for (const auto& [v, value] : result_) {
-        if (model_.var(v).value == value) continue;
+        if (!changes(v, value)) continue;
         model_.assign(v, value);
         ChannelId c = model_.cp(model_.var(v).cp).channel;
         if (std::find(channels.begin(), channels.end(), c) == channels.end()) channels.push_back(c);
@@ -328,12 +328,62 @@ void Edit::commit() {
     has_result_ = false;
 }
 
-std::unique_ptr<Edit> Edit::from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values) {
+bool Edit::changes(VarId v, int64_t value) const {
+    return value != model_.var(v).value || std::binary_search(to_grid_.begin(), to_grid_.end(), v);
+}
+
+std::unique_ptr<Edit> Edit::from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values,
+                                            std::vector<VarId> to_grid) {
     std::unique_ptr<Edit> e(new Edit(model));
     e->result_ = std::move(values);
+    std::sort(to_grid.begin(), to_grid.end());
+    e->to_grid_ = std::move(to_grid);
     e->has_result_ = true;
     return e;
 }
+
+namespace {
+
+// The search reasons on grid points, but a variable the solution leaves where it was keeps
+// its exact value, up to half a grid step from its point: next to a neighbour the solution
+// put on a bound, that can break the bound by as much (a capture's values are not on the
+// value grid). Such variables go onto their grid points as well, which may break another
+// constraint of theirs, and so on; on grid points every constraint holds, so this ends. Only
+// free variables move (a change below half a step); kept ones stay exact.
+std::vector<VarId> variables_to_grid(const Model& model, const std::vector<std::pair<VarId, int64_t>>& values) {
+    std::unordered_map<VarId, bool> free;  // free variable -> on its grid point in the result
+    free.reserve(values.size());
+    for (const auto& [v, index] : values) free.emplace(v, index != model.var(v).value);
+    std::unordered_map<VarId, int64_t> chosen(values.begin(), values.end());
+    auto final_value = [&](VarId v) {
+        auto it = free.find(v);
+        if (it != free.end() && it->second) return model.grid_of(v).value(chosen[v]);
+        return model.var(v).exact;
+    };
+    std::vector<VarId> to_grid;
+    std::vector<ConstraintId> work;
+    for (ConstraintId c = 0; c < model.constraint_count(); ++c)
+        if (model.constraint(c).alive) work.push_back(c);
+    while (!work.empty()) {
+        const ConstraintId c = work.back();
+        work.pop_back();
+        const Constraint& k = model.constraint(c);
+        double x[4];
+        for (int i = 0; i < k.arity; ++i) x[i] = final_value(k.vars[i]);
+        if (k.satisfied(x)) continue;
+        for (int i = 0; i < k.arity; ++i) {
+            auto it = free.find(k.vars[i]);
+            if (it == free.end() || it->second) continue;
+            it->second = true;
+            to_grid.push_back(k.vars[i]);
+            for (ConstraintId other : model.constraints_of(k.vars[i]))
+                if (other != c) work.push_back(other);
+        }
+    }
+    return to_grid;
+}
+
+}  // namespace
 
 void settle(Model& model, const std::vector<CpId>& set_cps, BlockingPolicy policy, Conflict& conflict) {
     if (set_cps.empty()) return;
@@ -438,7 +488,8 @@ std::unique_ptr<Edit> solve_model(Model& model, Choice choice, uint64_t seed, Co
     std::vector<std::pair<VarId, int64_t>> values;
     values.reserve(all.size());
     for (VarId v : all) values.push_back({v, store.lo(v)});
-    return Edit::from_assignment(model, std::move(values));
+    std::vector<VarId> to_grid = variables_to_grid(model, values);
+    return Edit::from_assignment(model, std::move(values), std::move(to_grid));
 }
 
 std::vector<std::pair<double, Interval>> insertion_region(Model& model, ChannelId channel, double t0, double t1) {

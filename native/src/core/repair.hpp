@@ -74,8 +74,11 @@ public:
     const Conflict& conflict() const { return conflict_; }
     bool has_result() const { return has_result_; }
 
-    // An edit holding a solution computed elsewhere (mien_solve): values per variable.
-    static std::unique_ptr<Edit> from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values);
+    // An edit holding a solution computed elsewhere (mien_solve): values per variable. A
+    // variable whose grid index does not change keeps its exact value, unless listed in
+    // `to_grid`: then it moves onto its grid point (see solve_model).
+    static std::unique_ptr<Edit> from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values,
+                                                 std::vector<VarId> to_grid = {});
 
 private:
     explicit Edit(Model& model);
@@ -83,6 +86,7 @@ private:
     bool try_positions(const std::vector<int64_t>& times, const std::vector<int64_t>& values);
     void explain(const std::vector<int64_t>& times, const std::vector<int64_t>& values, bool at_grab);
     bool is_set(VarId v) const;
+    bool changes(VarId v, int64_t value) const;  // does the result move this variable?
 
     Model& model_;
     std::vector<CpId> grabbed_;
@@ -95,6 +99,7 @@ private:
     size_t base_mark_ = 0;
     std::vector<Band> bands_;
     std::vector<std::pair<VarId, int64_t>> result_;  // var -> new grid index
+    std::vector<VarId> to_grid_;                     // sorted: onto the grid point though unchanged
     std::vector<VarId> frozen_;
     bool has_result_ = false;
     bool grab_ok_ = true;
