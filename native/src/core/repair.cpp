@@ -199,7 +199,7 @@ bool Edit::update(std::span<const double> times, std::span<const double> values,
     }
     if (!grab_ok_) return false;
     if (try_positions(target_t, target_v)) {
-        has_result_ = true;
+        finish_result();
         if (reached) *reached = 1.0;
         return true;
     }
@@ -230,7 +230,7 @@ bool Edit::update(std::span<const double> times, std::span<const double> values,
         }
     }
     try_positions(best_t, best_v);
-    has_result_ = true;
+    finish_result();
     if (reached) *reached = lo;
     return true;
 }
@@ -332,16 +332,6 @@ bool Edit::changes(VarId v, int64_t value) const {
     return value != model_.var(v).value || std::binary_search(to_grid_.begin(), to_grid_.end(), v);
 }
 
-std::unique_ptr<Edit> Edit::from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values,
-                                            std::vector<VarId> to_grid) {
-    std::unique_ptr<Edit> e(new Edit(model));
-    e->result_ = std::move(values);
-    std::sort(to_grid.begin(), to_grid.end());
-    e->to_grid_ = std::move(to_grid);
-    e->has_result_ = true;
-    return e;
-}
-
 namespace {
 
 // The search reasons on grid points, but a variable the solution leaves where it was keeps
@@ -349,9 +339,11 @@ namespace {
 // put on a bound, that can break the bound by as much (a capture's values are not on the
 // value grid). Such variables go onto their grid points as well, which may break another
 // constraint of theirs, and so on; on grid points every constraint holds, so this ends. Only
-// free variables move (a change below half a step); kept ones stay exact.
+// variables of the result move (a change below half a step); blocking and kept ones stay
+// exact, so a bound between one of those and a key the result put on a bound can still be off
+// by up to half a step.
 std::vector<VarId> variables_to_grid(const Model& model, const std::vector<std::pair<VarId, int64_t>>& values) {
-    std::unordered_map<VarId, bool> free;  // free variable -> on its grid point in the result
+    std::unordered_map<VarId, bool> free;  // variable of the result -> on its grid point in it
     free.reserve(values.size());
     for (const auto& [v, index] : values) free.emplace(v, index != model.var(v).value);
     std::unordered_map<VarId, int64_t> chosen(values.begin(), values.end());
@@ -361,9 +353,9 @@ std::vector<VarId> variables_to_grid(const Model& model, const std::vector<std::
         return model.var(v).exact;
     };
     std::vector<VarId> to_grid;
-    std::vector<ConstraintId> work;
-    for (ConstraintId c = 0; c < model.constraint_count(); ++c)
-        if (model.constraint(c).alive) work.push_back(c);
+    std::vector<ConstraintId> work;  // the constraints of the result's variables (others hold)
+    for (const auto& [v, index] : values)
+        for (ConstraintId c : model.constraints_of(v)) work.push_back(c);
     while (!work.empty()) {
         const ConstraintId c = work.back();
         work.pop_back();
@@ -384,6 +376,19 @@ std::vector<VarId> variables_to_grid(const Model& model, const std::vector<std::
 }
 
 }  // namespace
+
+void Edit::finish_result() {
+    to_grid_ = variables_to_grid(model_, result_);
+    std::sort(to_grid_.begin(), to_grid_.end());
+    has_result_ = true;
+}
+
+std::unique_ptr<Edit> Edit::from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values) {
+    std::unique_ptr<Edit> e(new Edit(model));
+    e->result_ = std::move(values);
+    e->finish_result();
+    return e;
+}
 
 void settle(Model& model, const std::vector<CpId>& set_cps, BlockingPolicy policy, Conflict& conflict) {
     if (set_cps.empty()) return;
@@ -425,7 +430,7 @@ bool Edit::repair_all_free() {
     }
     result_.clear();
     for (VarId v : request.order) result_.push_back({v, store_.lo(v)});
-    has_result_ = true;
+    finish_result();
     return true;
 }
 
@@ -488,8 +493,7 @@ std::unique_ptr<Edit> solve_model(Model& model, Choice choice, uint64_t seed, Co
     std::vector<std::pair<VarId, int64_t>> values;
     values.reserve(all.size());
     for (VarId v : all) values.push_back({v, store.lo(v)});
-    std::vector<VarId> to_grid = variables_to_grid(model, values);
-    return Edit::from_assignment(model, std::move(values), std::move(to_grid));
+    return Edit::from_assignment(model, std::move(values));
 }
 
 std::vector<std::pair<double, Interval>> insertion_region(Model& model, ChannelId channel, double t0, double t1) {

@@ -74,11 +74,8 @@ public:
     const Conflict& conflict() const { return conflict_; }
     bool has_result() const { return has_result_; }
 
-    // An edit holding a solution computed elsewhere (mien_solve): values per variable. A
-    // variable whose grid index does not change keeps its exact value, unless listed in
-    // `to_grid`: then it moves onto its grid point (see solve_model).
-    static std::unique_ptr<Edit> from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values,
-                                                 std::vector<VarId> to_grid = {});
+    // An edit holding a solution computed elsewhere (mien_solve): values per variable.
+    static std::unique_ptr<Edit> from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values);
 
 private:
     explicit Edit(Model& model);
@@ -87,6 +84,10 @@ private:
     void explain(const std::vector<int64_t>& times, const std::vector<int64_t>& values, bool at_grab);
     bool is_set(VarId v) const;
     bool changes(VarId v, int64_t value) const;  // does the result move this variable?
+    // The result is complete. A variable of it whose grid index does not change keeps its
+    // exact value, except where that would break a constraint the search saw holding on grid
+    // points: those go onto their point (to_grid_; see variables_to_grid in repair.cpp).
+    void finish_result();
 
     Model& model_;
     std::vector<CpId> grabbed_;

@@ -1,4 +1,5 @@
-// Solutions of whole takes (solve_model): exact values off the grid, and long takes.
+// Solutions and repairs hold on the keys' exact values (off the value grid), and whole takes
+// are solved in time linear in their length.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -6,6 +7,7 @@
 #include "core/model.hpp"
 #include "core/repair.hpp"
 #include "helpers.hpp"
+#include "mien/mien.h"
 
 using namespace mien;
 using namespace mien::testing;
@@ -66,4 +68,21 @@ TEST(Solutions, ALongSparseTakeIsSolvedAndAGoodOneKept) {
     }
     EXPECT_DOUBLE_EQ(m.cp_time(cps[0]), 0);
     EXPECT_DOUBLE_EQ(m.cp_time(cps[n - 1]), 3.0 * (n - 1));
+}
+
+// The same in a drag: key 1 is dragged to 0.6235, exactly the limit above key 0 as the
+// search sees it (0.1235). Key 0, free and left in place, goes onto that grid point.
+TEST(Solutions, ADragToTheLimitLeavesEveryConstraintHoldingExactly) {
+    Model m;
+    ChannelId c = m.add_channel("jawOpen", 0, 1, 0);
+    auto cps = m.set_cps(c, std::vector<double>{0, 1, 2}, std::vector<double>{0.12346, 0.3, 0.5});
+    speed_limit(m, c, 0.5);
+    Edit edit(m, {cps[1]}, {MIEN_BLOCK_LOCAL, 10});
+    const double t[] = {1}, v[] = {0.6235};
+    ASSERT_TRUE(edit.update(t, v, true, nullptr));
+    edit.commit();
+    EXPECT_TRUE(all_satisfied(m));
+    EXPECT_DOUBLE_EQ(m.cp_value(cps[0]), 0.1235);
+    EXPECT_DOUBLE_EQ(m.cp_value(cps[1]), 0.6235);
+    EXPECT_DOUBLE_EQ(m.cp_value(cps[2]), 0.5);
 }
