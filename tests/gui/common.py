@@ -175,17 +175,22 @@ def color_near(px, x, y, rgb, tol=0.12, radius=3):
     return int((d <= tol).sum())
 
 
-def ocr_words(px, x0, y0, w, h, rotate=False, scale=4):
+def ocr_words(px, x0, y0, w, h, rotate=False, scale=4, threshold=None):
     """Words tesseract reads in the window rectangle (x0, y0, w, h) of a load_png() array:
     [(text, confidence, x, y)] with (x, y) the word's centre in window coordinates. rotate=True
     reads text that runs top to bottom (the sidebar's tabs). Blender draws light text on dark
-    grey: the patch is turned to grey, inverted and enlarged so tesseract reads small UI text."""
+    grey: the patch is turned to grey, inverted and enlarged so tesseract reads small UI text.
+    threshold: a brightness (0..1) above which a pixel counts as text and the rest as background
+    (black on white: a panel of another shade, or widgets behind the text, then no longer
+    disturb tesseract; dimmed labels are lost)."""
     import numpy
     import subprocess
     import tempfile
     x0, y0, w, h = int(x0), int(y0), int(w), int(h)
     patch = px[y0:y0 + h, x0:x0 + w, :3][::-1]          # rows from the top, as in an image
     grey = 1.0 - (0.2126 * patch[..., 0] + 0.7152 * patch[..., 1] + 0.0722 * patch[..., 2])
+    if threshold is not None:
+        grey = numpy.where(grey < 1.0 - threshold, 0.0, 1.0)
     if rotate:
         grey = numpy.rot90(grey, k=-1)                   # clockwise: the text runs left to right
     grey = numpy.repeat(numpy.repeat(grey, scale, axis=0), scale, axis=1)
@@ -247,6 +252,49 @@ def open_sidebar_tab(win, area, name):
     yield from click(win, tab[2], tab[3],
                      away=(area.x + area.width // 3, area.y + area.height // 2))
     return True, words_text(tabs)
+
+
+def copied_under_mouse(win, x, y, **mods):
+    """What Blender copies to the clipboard when C is pressed with the modifiers mods (ctrl=True,
+    ...) over (x, y) ("" if nothing): Ctrl+C copies the value of the button under the mouse,
+    Ctrl+Alt+C the whole array of an array button, Ctrl+Shift+Alt+C its full data path. Blender
+    itself says what is under the mouse, so a test finds a field without assuming pixel
+    positions of the layout."""
+    wm = bpy.context.window_manager
+    wm.clipboard = ""
+    ev(win, 'MOUSEMOVE', 'NOTHING', x, y)
+    press(win, 'C', x, y, unicode='c', **mods)
+    yield 0.05
+    return wm.clipboard
+
+
+def path_under_mouse(win, x, y):
+    """The full data path of the button at (x, y) ("Copy Full Data Path"; "" if none, or if
+    Blender cannot compute it: the F-Curve sidebar's fields have none)."""
+    return (yield from copied_under_mouse(win, x, y, ctrl=True, shift=True, alt=True))
+
+
+def runs(samples):
+    """[(path, first, last)] of consecutive (position, path) samples with the same path."""
+    out = []
+    for pos, path in samples:
+        if out and out[-1][0] == path:
+            out[-1][2] = pos
+        else:
+            out.append([path, pos, pos])
+    return out
+
+
+def scan_under_mouse(win, positions, at, read=path_under_mouse, stop=None):
+    """runs() of what read(win, x, y) gives (the data path under the mouse unless told) at
+    positions (at(p) is the window point); stop(runs): the scan may end once it says True."""
+    samples = []
+    for p in positions:
+        got = yield from read(win, *at(p))
+        samples.append((p, got))
+        if stop and stop(runs(samples)):
+            break
+    return runs(samples)
 
 
 def region_text(win, area, region, name):

@@ -54,6 +54,69 @@ def drag(win, x0, y0, x1, y1, steps=10):
     yield 0.4
 
 
+def copied_value(win, x, y):
+    """Ctrl+C over (x, y): the value of the button under the mouse as text ("" if none)."""
+    return (yield from common.copied_under_mouse(win, x, y, ctrl=True))
+
+
+def copied_array(win, x, y):
+    """Ctrl+Alt+C over (x, y): the whole array of an array button as floats (None if none)."""
+    text = yield from common.copied_under_mouse(win, x, y, ctrl=True, alt=True)
+    try:
+        return [float(v) for v in text.strip("[]").split(",")]
+    except ValueError:
+        return None
+
+
+def is_number(text, value):
+    try:
+        return abs(float(text) - value) < 1e-6
+    except ValueError:
+        return False
+
+
+def key_value_field(win, region, frame, value):
+    """(x, y) in the middle of the Value field of the key (frame, value) in the F-Curve sidebar,
+    or None. Copy Full Data Path finds no path there (Blender cannot compute one for a keyframe),
+    so the mouse goes down the region (x at 2/3 of its width, where the fields of a property
+    split sit; one stop per 4 px) pressing Ctrl+C, which copies the value of the field under
+    the mouse: a run reading `value` is a candidate, and it is the Value field if Ctrl+Alt+C
+    there copies the array [frame, value], the key's co_ui (Key Frame is its element 0 and
+    copies `frame`). Then the same along x at the middle of the run. Prints what it saw."""
+    step = max(2, int(round(4 * bpy.context.preferences.system.ui_scale)))
+    x = region.x + region.width * 2 // 3
+
+    def past(col):
+        return any(is_number(r[0], value) for r in col) and not is_number(col[-1][0], value)
+
+    col = yield from common.scan_under_mouse(
+        win, range(region.y + region.height - step, region.y, -step), lambda y: (x, y),
+        read=copied_value, stop=past)
+    print("Ctrl+C down the sidebar at x=%d:" % x, [r for r in col if r[0]], flush=True)
+    for text, top, bottom in col:
+        if not is_number(text, value):
+            continue
+        y = (top + bottom) / 2
+        co = yield from copied_array(win, x, y)
+        print("Ctrl+Alt+C at y=%d: %s" % (y, co), flush=True)
+        if co is not None and len(co) == 2 and abs(co[0] - frame) < 1e-6 and \
+                abs(co[1] - value) < 1e-6:
+            break
+    else:
+        return None
+    along = yield from common.scan_under_mouse(
+        win, range(region.x + step, region.x + region.width, step), lambda xx: (xx, y),
+        read=copied_value)
+    row = [r for r in along if is_number(r[0], value)]
+    if len(row) != 1:
+        print("along y=%d:" % y, along, flush=True)
+        return None
+    x = (row[0][1] + row[0][2]) / 2
+    print("Value field: x %d..%d, y %d..%d (window); %d px below the region's top"
+          % (row[0][1], row[0][2], bottom, top, region.y + region.height - y), flush=True)
+    return x, y
+
+
 def scenario(res):
     common.enforced_face(REQ, {"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
                                "Smile": [(1, 0.1), (30, 0.6), (60, 0.1)],
@@ -159,15 +222,24 @@ def scenario(res):
     x, y = key_to_window(area, 10, 0.2)
     click(win, x, y)
     yield 0.5
-    # the sidebar shows its first tab, F-Curve, since the key's curve is active (3.4 cannot set
-    # the tab from Python; common.open_sidebar_tab clicks one)
+    # the sidebar shows its first tab, F-Curve, since the key's curve is active; the Value
+    # field of its Active Keyframe panel is found by asking Blender what is under the mouse
     ui = next(r for r in area.regions if r.type == 'UI')
     yield 0.5
-    # the Value field: the layout of the F-Curve tab is fixed (factory settings, 1920x1080)
-    fx, fy = ui.x + ui.width * 0.68, ui.y + ui.height - 253
+    found = yield from key_value_field(win, ui, 10.0, 0.2)
+    res.check(found is not None, "E: the Value field of the key (10, 0.2) was found")
+    if found is None:
+        screenshot(win, "edits_sidebar_not_found.png")
+        return
+    fx, fy = found
     ev(win, 'MOUSEMOVE', 'NOTHING', fx, fy)
     yield 0.3
     screenshot(win, "edits_sidebar_hover.png")
+    text = yield from copied_value(win, fx, fy)
+    co = yield from copied_array(win, fx, fy)
+    res.check(is_number(text, 0.2) and co == [10.0, 0.2],
+              "E: right before typing the mouse is over the field holding 0.2 of the key's "
+              "co [10, 0.2] (%r, %s)" % (text, co))
     yield from common.type_number(win, fx, fy, "0.95", shot="edits_sidebar_typing.png")
     yield 0.5
     k = keys(O(), "JawOpen")

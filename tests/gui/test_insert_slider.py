@@ -27,7 +27,8 @@ import bpy
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import common  # noqa: E402
-from common import all_keys, ev, keys, press, screenshot  # noqa: E402
+from common import (all_keys, keys, path_under_mouse, press, scan_under_mouse,  # noqa: E402
+                    screenshot)
 
 from conftest import REQ_JAW_STEP  # noqa: E402
 
@@ -43,36 +44,12 @@ def approx(a, b, tol=2e-3):
                                     for p, q in zip(a, b))
 
 
-def path_under_mouse(win, x, y):
-    """The full data path of the button at (x, y), as Blender copies it ("" if none)."""
-    wm = bpy.context.window_manager
-    wm.clipboard = ""
-    ev(win, 'MOUSEMOVE', 'NOTHING', x, y)
-    press(win, 'C', x, y, ctrl=True, shift=True, alt=True, unicode='c')
-    yield 0.05
-    return wm.clipboard
-
-
-def runs(samples):
-    """[(path, first, last)] of consecutive samples with the same path."""
-    out = []
-    for pos, path in samples:
-        if out and out[-1][0] == path:
-            out[-1][2] = pos
-        else:
-            out.append([path, pos, pos])
-    return out
-
-
 def find_value_slider(win, region, scale):
     """(x, y) in the middle of the active shape key's Value slider, or None; prints what it saw."""
     step = max(2, int(round(4 * scale)))
     x = region.x + region.width * 0.6
-    samples = []
-    for y in range(region.y + region.height - step, region.y, -step):
-        path = yield from path_under_mouse(win, x, y)
-        samples.append((y, path))
-    col = runs(samples)
+    col = yield from scan_under_mouse(win, range(region.y + region.height - step, region.y, -step),
+                                      lambda y: (x, y))
     print("down the Properties editor at x=%d:" % x, [(p[-40:], a, b) for p, a, b in col if p],
           flush=True)
     named = [r for r in col if r[0]]
@@ -83,13 +60,11 @@ def find_value_slider(win, region, scale):
     if slider is None:
         return None
     y = (slider[1] + slider[2]) / 2
-    samples = []
-    for xx in range(region.x + step, region.x + region.width, step):
-        path = yield from path_under_mouse(win, xx, y)
-        samples.append((xx, path))
-    row = [r for r in runs(samples) if r[0].endswith(VALUE_PATH)]
+    along = yield from scan_under_mouse(win, range(region.x + step, region.x + region.width, step),
+                                        lambda xx: (xx, y))
+    row = [r for r in along if r[0].endswith(VALUE_PATH)]
     if len(row) != 1:
-        print("along y=%d:" % y, runs(samples), flush=True)
+        print("along y=%d:" % y, along, flush=True)
         return None
     x = (row[0][1] + row[0][2]) / 2
     print("Value slider: x %d..%d, y %d..%d (window); %d px below the region's top, UI scale %g"
