@@ -5,6 +5,19 @@
 
 namespace mien {
 
+namespace {
+
+// Sets a flag for the rest of a scope, whichever way the scope is left.
+struct FlagScope {
+    bool& flag;
+    explicit FlagScope(bool& f) : flag(f) { flag = true; }
+    ~FlagScope() { flag = false; }
+    FlagScope(const FlagScope&) = delete;
+    FlagScope& operator=(const FlagScope&) = delete;
+};
+
+}  // namespace
+
 Propagator::Propagator(const Model& model) : model_(model), marks_(ScratchPool<Marks>::acquire()) { next_stamp(); }
 
 Propagator::~Propagator() { ScratchPool<Marks>::release(std::move(marks_)); }
@@ -181,11 +194,7 @@ ConstraintId Propagator::sweep(DomainStore& store, bool forward) {
     const uint32_t stamp = marks_->sweep_stamp;
     if (marks_->narrowed_at.size() < model_.var_count()) marks_->narrowed_at.resize(model_.var_count(), 0);
     if (marks_->reduced_at.size() < model_.constraint_count()) marks_->reduced_at.resize(model_.constraint_count(), 0);
-    in_sweep_ = true;
-    struct EndSweep {
-        bool& flag;
-        ~EndSweep() { flag = false; }
-    } end_sweep{in_sweep_};
+    const FlagScope sweeping(in_sweep_);
     const int32_t channels = model_.channel_count();
     for (int32_t k = 0; k < channels; ++k) {
         const auto& cps = model_.channel(forward ? k : channels - 1 - k).cps;
@@ -212,11 +221,7 @@ ConstraintId Propagator::sweep(DomainStore& store, bool forward) {
 ConstraintId Propagator::run_all(DomainStore& store) {
     // The forward sweep applies every unary grid range once; narrowing a domain further can
     // never take it outside such a range again, so from then on they are not queued.
-    struct Settled {
-        bool& flag;
-        explicit Settled(bool& f) : flag(f) { flag = true; }
-        ~Settled() { flag = false; }
-    } settled{unary_settled_};
+    const FlagScope settled(unary_settled_);
     // The forward sweep only moves bounds; the backward sweep also queues the constraints of
     // every variable it narrows, so that the final run reaches the fixpoint: every constraint
     // has been reduced once after the forward sweep, and again after any later change.

@@ -277,7 +277,7 @@ std::vector<CpChange> Edit::changes() const {
     std::unordered_map<CpId, size_t> index;
     for (const auto& [v, value] : result_) {
         const Variable& var = model_.var(v);
-        if (!changes(v, value)) continue;
+        if (!moves(v, value)) continue;
         auto it = index.find(var.cp);
         if (it == index.end()) {
             index.emplace(var.cp, out.size());
@@ -316,7 +316,7 @@ void Edit::commit() {
     if (!has_result_) fail(MIEN_ERROR_INVALID_ARGUMENT, "the edit has no result to commit (no successful update)");
     std::vector<ChannelId> channels;
     for (const auto& [v, value] : result_) {
-        if (!changes(v, value)) continue;
+        if (!moves(v, value)) continue;
         model_.assign(v, value);
         ChannelId c = model_.cp(model_.var(v).cp).channel;
         if (std::find(channels.begin(), channels.end(), c) == channels.end()) channels.push_back(c);
@@ -328,7 +328,7 @@ void Edit::commit() {
     has_result_ = false;
 }
 
-bool Edit::changes(VarId v, int64_t value) const {
+bool Edit::moves(VarId v, int64_t value) const {
     return value != model_.var(v).value || std::binary_search(to_grid_.begin(), to_grid_.end(), v);
 }
 
@@ -343,13 +343,16 @@ namespace {
 // exact, so a bound between one of those and a key the result put on a bound can still be off
 // by up to half a step.
 std::vector<VarId> variables_to_grid(const Model& model, const std::vector<std::pair<VarId, int64_t>>& values) {
-    std::unordered_map<VarId, bool> free;  // variable of the result -> on its grid point in it
-    free.reserve(values.size());
-    for (const auto& [v, index] : values) free.emplace(v, index != model.var(v).value);
-    std::unordered_map<VarId, int64_t> chosen(values.begin(), values.end());
+    struct Chosen {
+        int64_t index;  // in the result
+        bool on_grid;   // takes the grid value (moved, or put there below), else stays exact
+    };
+    std::unordered_map<VarId, Chosen> result;
+    result.reserve(values.size());
+    for (const auto& [v, index] : values) result.emplace(v, Chosen{index, index != model.var(v).value});
     auto final_value = [&](VarId v) {
-        auto it = free.find(v);
-        if (it != free.end() && it->second) return model.grid_of(v).value(chosen[v]);
+        auto it = result.find(v);
+        if (it != result.end() && it->second.on_grid) return model.grid_of(v).value(it->second.index);
         return model.var(v).exact;
     };
     std::vector<VarId> to_grid;
@@ -364,9 +367,9 @@ std::vector<VarId> variables_to_grid(const Model& model, const std::vector<std::
         for (int i = 0; i < k.arity; ++i) x[i] = final_value(k.vars[i]);
         if (k.satisfied(x)) continue;
         for (int i = 0; i < k.arity; ++i) {
-            auto it = free.find(k.vars[i]);
-            if (it == free.end() || it->second) continue;
-            it->second = true;
+            auto it = result.find(k.vars[i]);
+            if (it == result.end() || it->second.on_grid) continue;
+            it->second.on_grid = true;
             to_grid.push_back(k.vars[i]);
             for (ConstraintId other : model.constraints_of(k.vars[i]))
                 if (other != c) work.push_back(other);

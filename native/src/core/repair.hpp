@@ -83,7 +83,7 @@ private:
     bool try_positions(const std::vector<int64_t>& times, const std::vector<int64_t>& values);
     void explain(const std::vector<int64_t>& times, const std::vector<int64_t>& values, bool at_grab);
     bool is_set(VarId v) const;
-    bool changes(VarId v, int64_t value) const;  // does the result move this variable?
+    bool moves(VarId v, int64_t value) const;  // does the result's `value` for v change v?
     // The result is complete. A variable of it whose grid index does not change keeps its
     // exact value, except where that would break a constraint the search saw holding on grid
     // points: those go onto their point (to_grid_; see variables_to_grid in repair.cpp).
