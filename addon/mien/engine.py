@@ -303,25 +303,22 @@ def _i64(values):
     return (c_int64 * n)(*values) if n else (c_int64 * 1)()
 
 
-def _dbuf(values, keep):
-    """A double* over `values` (any sequence of numbers; array('d') is used as it is, other
-    arrays are converted in C), kept alive in `keep`; None for an empty or missing one."""
+def _array_ptr(values, keep, typecode, ctype):
+    """A ctype* over `values` (an array(typecode) is used as it is, any other sequence of
+    numbers is converted), kept alive in `keep`; None for a missing or empty one."""
     if values is None or len(values) == 0:
         return None
-    a = values if isinstance(values, array.array) and values.typecode == "d" else array.array("d", values)
+    a = values if isinstance(values, array.array) and values.typecode == typecode else array.array(typecode, values)
     keep.append(a)
-    return ctypes.cast((c_double * len(a)).from_buffer(a), _pd)
+    return ctypes.cast((ctype * len(a)).from_buffer(a), POINTER(ctype))
+
+
+def _dbuf(values, keep):
+    return _array_ptr(values, keep, "d", c_double)
 
 
 def _i32buf(values, keep):
-    if values is None:
-        return None
-    a = values if (isinstance(values, array.array) and values.itemsize == 4
-                   and values.typecode in "il") else array.array("i", values)
-    if len(a) == 0:
-        return None
-    keep.append(a)
-    return ctypes.cast((c_int32 * len(a)).from_buffer(a), _pi32)
+    return _array_ptr(values, keep, "i", c_int32)
 
 
 def policy_struct(flags=BLOCK_LOCAL, window=24.0):
