@@ -57,13 +57,16 @@ JAW_SMILE = {"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
 
 def enforced_face(requirements, curves=None, window=24):
     """The test face (tests/blender/conftest.make_face; JAW_SMILE unless curves), Live
-    Enforcement on with the given local window, the requirement text loaded."""
+    Enforcement on with the given local window, the requirement text loaded. Returns the
+    session."""
     from conftest import load_requirements, make_face
     make_face(curves or JAW_SMILE)
     scene = bpy.context.scene
     scene.mien.window = window
     scene.mien.enabled = True
-    load_requirements(runtime.get_session(), requirements)
+    s = runtime.get_session()
+    load_requirements(s, requirements)
+    return s
 
 
 def graph_area():

@@ -19,7 +19,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common
 from common import all_keys, ev, key_to_window, keys, screenshot
 
-from conftest import REQ_JAW_STEP, load_requirements, make_face  # tests/blender/conftest.py helpers
+from conftest import REQ_JAW_STEP  # tests/blender/conftest.py
 
 REQ = REQ_JAW_STEP
 
@@ -29,13 +29,8 @@ def O():
 
 
 def scenario(res):
-    obj = make_face({"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
-                     "Smile": [(1, 0.1), (30, 1.0), (60, 0.1)]})
-    scene = bpy.context.scene
-    scene.mien.window = 24
-    scene.mien.enabled = True
-    s = common.runtime.get_session()
-    load_requirements(s, REQ)
+    s = common.enforced_face(REQ, {"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
+                                   "Smile": [(1, 0.1), (30, 1.0), (60, 0.1)]})
     win, area = common.graph_area()
     yield 1.0
     common.view_all(win, area)
@@ -182,7 +177,7 @@ def scenario(res):
     s = common.runtime.get_session()
     status = s.status
     res.check("no acceptable repair" in status, "the status says there is no acceptable repair")
-    names = scene.mien.last_conflict_requirements
+    names = bpy.context.scene.mien.last_conflict_requirements
     res.check("hold jaw" in names or "hold jaw" in status,
               "the conflicting requirements are named (%r / %r)" % (names, status))
     screenshot(win, "drag_no_repair_confirmed.png")
