@@ -178,6 +178,39 @@ def color_near(px, x, y, rgb, tol=0.12, radius=3):
     return int((d <= tol).sum())
 
 
+def _longest_run(indices, gap=1):
+    """(first, last) of the longest stretch of sorted indices with steps of at most gap."""
+    best, start, prev = None, None, None
+    for i in list(indices) + [None]:
+        if i is not None and prev is not None and i - prev <= gap:
+            prev = i
+            continue
+        if start is not None and (best is None or prev - start > best[1] - best[0]):
+            best = (start, prev)
+        start = prev = i
+    return best
+
+
+def popup_rect(px, min_width=300):
+    """(x, y, w, h) in window coordinates of the popup (a report, a menu) drawn in a
+    load_png() array, or None: the largest block in the theme's menu background colour. OCR of
+    just that block is not disturbed by what lies around it (a Graph Editor's scale numbers)
+    wherever Blender puts the popup, and the popup's width follows its message."""
+    import numpy
+    rgb = numpy.array(bpy.context.preferences.themes[0].user_interface.wcol_menu_back.inner[:3],
+                      dtype=numpy.float32)
+    inside = numpy.abs(px[..., :3] - rgb).max(axis=2) <= 1.5 / 255
+    # a popup's rows are mostly its background, but a line of text and the separator under its
+    # title break that for a few rows: allow gaps
+    rows = _longest_run(numpy.nonzero(inside.sum(axis=1) >= min_width // 3)[0], gap=16)
+    if rows is None:
+        return None
+    cols = _longest_run(numpy.nonzero(inside[rows[0]:rows[1] + 1].mean(axis=0) > 0.5)[0])
+    if cols is None or cols[1] - cols[0] + 1 < min_width:
+        return None
+    return cols[0], rows[0], cols[1] - cols[0] + 1, rows[1] - rows[0] + 1
+
+
 def ocr_words(px, x0, y0, w, h, rotate=False, scale=4, threshold=None):
     """Words tesseract reads in the window rectangle (x0, y0, w, h) of a load_png() array:
     [(text, confidence, x, y)] with (x, y) the word's centre in window coordinates. rotate=True

@@ -91,13 +91,17 @@ def scenario(res):
     # read it, then close it with Esc as a user would
     path = common.screenshot(win, "library_reload_report.png")
     bx, by = int(button[2]), int(button[3])
-    # the popup is one line, centred near the mouse, and runs across the Graph Editor's curve
-    # view, where nothing else is written: read it there
-    main = common.window_region(area)
-    popup = words_text(common.ocr_words(common.load_png(path), main.x, main.y, main.width,
-                                        main.height, scale=3))
+    # the popup runs across whatever lies under it (the Graph Editor's scale numbers): read just
+    # the popup, found by its background colour, wherever Blender put it
+    shot = common.load_png(path)
+    rect = common.popup_rect(shot)
+    res.check(rect is not None, "B: a popup is on the screen after Reload Library")
+    if rect is None:
+        return
+    popup = words_text(common.ocr_words(shot, *rect, scale=3))
     print("popup B:", popup, flush=True)
-    missing = has_all(popup, ["Report: Error", "could not be loaded", "ABI version 999"])
+    missing = has_all(popup, ["Report: Error", "could not be loaded", "ABI version 999",
+                              "says how to fix it"])
     res.check(not missing, "B: Reload Library reports the error at the mouse (missing %s in %r)"
               % (missing, popup))
     press(win, 'ESC', bx, by)
