@@ -173,6 +173,32 @@ def test_repair_keeps_what_the_blocking_policy_protects(enable, policy):
                 assert (t1, v1) == (pytest.approx(t0), pytest.approx(v0, abs=1e-6)), (name, before[name], after[name])
 
 
+def test_repair_next_to_a_protected_key_between_grid_points_passes_check(enable):
+    """A captured value (0.09997) lies between the engine's value grid points: Left to Right
+    from frame 3 protects it exactly, and the repaired keys after it must meet the speed limit
+    against that exact value, so that Check finds nothing afterwards (the search alone, on grid
+    points, put key 3 at 0.1 + 0.4 = 0.5: 0.40003 per frame)."""
+    obj = make_face({"JawOpen": [(1, 0.0), (2, 0.09997), (3, 0.9), (4, 0.9)]})
+    s = enable()
+    load_requirements(s, '''
+[[requirement]]
+name = "jaw speed"
+scope = "channel"
+channel = "JawOpen"
+constraint = "(v1 - v0) / (t1 - t0) in [-0.4, 0.4]"
+''')
+    props = bpy.context.scene.mien
+    props.block_local = False
+    props.block_left_to_right = True
+    bpy.context.scene.frame_set(3)
+    before = keys(obj, "JawOpen")
+    assert bpy.ops.mien.repair() == {'FINISHED'}
+    after = keys(obj, "JawOpen")
+    assert after[:2] == before[:2]  # protected: exactly as they were
+    assert after[2][1] < 0.5 and after[3][1] < 0.9, after
+    assert s.model.check()["violations"] == []
+
+
 def test_repair_keep_values_cannot_fix_a_value_out_of_range(enable):
     obj = scene_with_violations()
     s = enable()

@@ -65,7 +65,10 @@ MIEN_API const char *mien_last_error(void);
 
 typedef struct mien_model_options {
     double time_step;  /* time grid in frames (default 1; 0.1 gives a sub-frame grid) */
-    double value_step; /* value grid (default 1e-4) */
+    double value_step; /* value grid (default 1e-4). Changed values go onto the grid; a key
+                          left in place keeps its exact value, and every result (drag, change,
+                          solution) meets the constraints with those exact values, not only on
+                          the grid, or is refused with MIEN_ERROR_CONFLICT */
     double time_min;   /* domain of every time variable, frames (default -1e6) */
     double time_max;   /* (default 1e6) */
     double fps;        /* frame rate used to convert seconds in requirement files (default 30) */

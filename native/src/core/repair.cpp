@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <fmt/format.h>
+#include <functional>
+#include <optional>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -10,6 +13,19 @@
 #include "mien/mien.h"
 
 namespace mien {
+
+// What make_exact (below) found.
+struct ExactResult {
+    std::vector<VarId> on_grid;       // sorted: unchanged by the result, yet onto their grid point
+    std::vector<ConstraintId> unmet;  // constraints that still break with the exact values
+};
+
+// What search_exactly (below) found.
+struct ExactSearch {
+    SolveResult solved;
+    std::vector<std::pair<VarId, int64_t>> values;  // solved: `fixed`, then request.order
+    ExactResult exact;                              // exact.unmet empty: the result holds exactly
+};
 
 namespace {
 
@@ -27,6 +43,204 @@ std::string join_requirements(const Model& m, const std::vector<RequirementId>& 
         out += m.requirement_label(r);
     }
     return out;
+}
+
+// How far (grid steps) a free variable may move off the search's point to meet a constraint
+// exactly next to a variable whose exact value lies between grid points, and how often the
+// search may run again with such a variable kept off its point.
+constexpr int64_t kMaxNudge = 4;
+constexpr int kExactRounds = 8;
+
+// The search reasons on grid points, but a variable whose grid index the result leaves as it
+// was keeps its exact value, up to half a grid step from its point (a capture's values are not
+// on the value grid). Next to a neighbour the result put on a bound, that can break the bound
+// by as much. Two remedies, in this order:
+// - a variable of the result goes onto its grid point (a change below half a step); that may
+//   break another of its constraints, and so on, which ends since each goes there once;
+// - where the exact one lies outside the result (blocking, kept: it must not move at all), a
+//   free variable of the broken constraint moves a few grid steps, to where every one of its
+//   constraints holds exactly. Set variables (the user's values) are not moved that way.
+// What neither mends is `unmet` (search_exactly then searches again). `values` gets the moves.
+ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>>& values,
+                       const std::function<bool(VarId)>& is_set) {
+    struct Chosen {
+        size_t slot;   // in values
+        bool on_grid;  // takes the grid value (moved, or put there), else stays exact
+    };
+    std::unordered_map<VarId, Chosen> result;
+    result.reserve(values.size());
+    for (size_t i = 0; i < values.size(); ++i) {
+        const auto& [v, index] = values[i];
+        result.emplace(v, Chosen{i, index != model.var(v).value});
+    }
+    auto final_value = [&](VarId v) {
+        auto it = result.find(v);
+        if (it != result.end() && it->second.on_grid) return model.grid_of(v).value(values[it->second.slot].second);
+        return model.var(v).exact;
+    };
+    auto holds = [&](ConstraintId c) {
+        const Constraint& k = model.constraint(c);
+        double x[4];
+        for (int i = 0; i < k.arity; ++i) x[i] = final_value(k.vars[i]);
+        return k.satisfied(x);
+    };
+    auto holds_around = [&](VarId v) {
+        for (ConstraintId c : model.constraints_of(v))
+            if (!holds(c)) return false;
+        return true;
+    };
+    // A free variable of k (all on their grid points by now), a few steps from its point, with
+    // every one of its constraints holding there.
+    auto nudge = [&](const Constraint& k) -> std::optional<VarId> {
+        for (int64_t step = 1; step <= kMaxNudge; ++step)
+            for (int i = 0; i < k.arity; ++i) {
+                const VarId v = k.vars[i];
+                auto it = result.find(v);
+                if (it == result.end() || is_set(v)) continue;
+                int64_t& index = values[it->second.slot].second;
+                const int64_t was = index;
+                for (int64_t to : {was + step, was - step}) {
+                    if (to < model.var(v).base_lo || to > model.var(v).base_hi) continue;
+                    index = to;
+                    if (holds_around(v)) return v;
+                }
+                index = was;
+            }
+        return std::nullopt;
+    };
+    ExactResult out;
+    std::vector<ConstraintId> work;  // the constraints of the result's variables (others hold)
+    for (const auto& [v, index] : values)
+        for (ConstraintId c : model.constraints_of(v)) work.push_back(c);
+    while (!work.empty()) {
+        const ConstraintId c = work.back();
+        work.pop_back();
+        if (holds(c)) continue;
+        const Constraint& k = model.constraint(c);
+        bool snapped = false;
+        for (int i = 0; i < k.arity; ++i) {
+            auto it = result.find(k.vars[i]);
+            if (it == result.end() || it->second.on_grid) continue;
+            it->second.on_grid = snapped = true;
+            out.on_grid.push_back(k.vars[i]);
+            for (ConstraintId other : model.constraints_of(k.vars[i])) work.push_back(other);
+        }
+        if (snapped) continue;
+        if (const std::optional<VarId> moved = nudge(k))
+            out.on_grid.push_back(*moved);  // even if back where it was: it takes the point checked
+        else
+            out.unmet.push_back(c);
+    }
+    std::sort(out.on_grid.begin(), out.on_grid.end());
+    out.on_grid.erase(std::unique(out.on_grid.begin(), out.on_grid.end()), out.on_grid.end());
+    std::sort(out.unmet.begin(), out.unmet.end());
+    out.unmet.erase(std::unique(out.unmet.begin(), out.unmet.end()), out.unmet.end());
+    // a constraint mended later (a nudge of a neighbour) is no longer unmet
+    std::erase_if(out.unmet, holds);
+    return out;
+}
+
+// For a constraint make_exact left unmet: a free variable of it and the side of its point
+// where a few steps meet the constraint with everything else as the result has it (as a
+// domain: [index + steps, base_hi] or [base_lo, index - steps]).
+struct Restriction {
+    VarId var;
+    int64_t lo, hi;
+};
+
+std::optional<Restriction> restriction_for(const Model& model, const std::vector<std::pair<VarId, int64_t>>& values,
+                                           const std::unordered_map<VarId, size_t>& slot_of,
+                                           const std::vector<VarId>& on_grid, ConstraintId c,
+                                           const std::function<bool(VarId)>& is_set) {
+    const Constraint& k = model.constraint(c);
+    const size_t kNone = SIZE_MAX;
+    size_t slot[4] = {kNone, kNone, kNone, kNone};
+    double x[4];
+    for (int i = 0; i < k.arity; ++i) {
+        const VarId v = k.vars[i];
+        x[i] = model.var(v).exact;
+        auto it = slot_of.find(v);
+        if (it == slot_of.end()) continue;
+        slot[i] = it->second;
+        if (values[slot[i]].second != model.var(v).value || std::binary_search(on_grid.begin(), on_grid.end(), v))
+            x[i] = model.grid_of(v).value(values[slot[i]].second);
+    }
+    for (int64_t step = 1; step <= kMaxNudge; ++step)
+        for (int i = 0; i < k.arity; ++i) {
+            if (slot[i] == kNone || is_set(k.vars[i])) continue;
+            const Variable& var = model.var(k.vars[i]);
+            const int64_t index = values[slot[i]].second;
+            const double was = x[i];
+            for (int64_t to : {index + step, index - step}) {
+                if (to < var.base_lo || to > var.base_hi) continue;
+                x[i] = model.grid_of(k.vars[i]).value(to);
+                const bool meets = k.satisfied(x);
+                x[i] = was;
+                if (meets) return to > index ? Restriction{k.vars[i], to, var.base_hi} : Restriction{k.vars[i], var.base_lo, to};
+            }
+        }
+    return std::nullopt;
+}
+
+// find_solution, then make_exact. Where a constraint still breaks next to an exact value
+// outside the result, the free variable that can meet it is kept on that side of its point and
+// the search runs again, a few rounds at most. `fixed`: points of the store that belong to the
+// result (the user's set variables). On failure the store is as it was given.
+ExactSearch search_exactly(const Model& model, DomainStore& store, Propagator& propagator, const SolveRequest& request,
+                           const std::vector<VarId>& fixed, const std::function<bool(VarId)>& is_set) {
+    const size_t mark = store.mark();
+    ExactSearch out;
+    std::vector<Restriction> restrictions;  // of every round so far
+    for (int round = 0;; ++round) {
+        const SolveResult solved = find_solution(model, store, propagator, request);
+        if (solved.status != SolveStatus::Solved) {
+            // after a restriction: the last result's unmet constraints are what is wrong
+            if (round == 0) out.solved = solved;
+            break;
+        }
+        out.solved = solved;
+        out.values.clear();
+        for (VarId v : fixed) out.values.push_back({v, store.lo(v)});
+        for (VarId v : request.order) out.values.push_back({v, store.lo(v)});
+        out.exact = make_exact(model, out.values, is_set);
+        if (out.exact.unmet.empty() || round + 1 == kExactRounds) break;
+        std::unordered_map<VarId, size_t> slot_of;
+        slot_of.reserve(out.values.size());
+        for (size_t i = 0; i < out.values.size(); ++i) slot_of.emplace(out.values[i].first, i);
+        const size_t before = restrictions.size();
+        for (ConstraintId c : out.exact.unmet)
+            if (std::optional<Restriction> r = restriction_for(model, out.values, slot_of, out.exact.on_grid, c, is_set))
+                restrictions.push_back(*r);
+        if (restrictions.size() != before + out.exact.unmet.size()) break;
+        // search again from the solution's starting point, the restrictions added
+        store.undo(mark);
+        bool narrowed = true;
+        for (const Restriction& r : restrictions) {
+            narrowed = narrowed && store.narrow(r.var, r.lo, r.hi);
+            propagator.enqueue_var(r.var);
+        }
+        if (!narrowed || propagator.run(store) != kNoConstraint) {
+            store.undo(mark);
+            break;  // out still holds the last (inexact) result and its unmet constraints
+        }
+    }
+    if (out.solved.status != SolveStatus::Solved || !out.exact.unmet.empty()) store.undo(mark);
+    return out;
+}
+
+std::string inexact_message(const Model& model, ConstraintId c) {
+    const Constraint& k = model.constraint(c);
+    std::string next_to = "a protected key";
+    for (int i = 0; i < k.arity; ++i) {
+        const Variable& x = model.var(k.vars[i]);
+        if (x.exact != model.grid_value(k.vars[i])) {
+            next_to = fmt::format("{}, whose protected {} {:.7g} lies between grid points", describe_cp(model, x.cp),
+                                  x.kind == VarKind::Time ? "time" : "value", x.exact);
+            break;
+        }
+    }
+    return fmt::format("no repair on the grid meets {} exactly next to {}", join_requirements(model, {k.requirement}),
+                       next_to);
 }
 
 }  // namespace
@@ -140,37 +354,50 @@ void Edit::collect_free(BlockingPolicy policy) {
     }
 }
 
-bool Edit::try_positions(const std::vector<int64_t>& times, const std::vector<int64_t>& values) {
+Edit::Outcome Edit::try_positions(const std::vector<int64_t>& times, const std::vector<int64_t>& values) {
     store_.undo(base_mark_);
     for (size_t i = 0; i < grabbed_.size(); ++i) {
         const ControlPoint& p = model_.cp(grabbed_[i]);
         if (is_set(p.time_var)) {
-            if (!store_.narrow(p.time_var, times[i], times[i])) return false;
+            if (!store_.narrow(p.time_var, times[i], times[i])) return Outcome::NoRepair;
             propagator_.enqueue_var(p.time_var);
         }
         if (is_set(p.value_var)) {
-            if (!store_.narrow(p.value_var, values[i], values[i])) return false;
+            if (!store_.narrow(p.value_var, values[i], values[i])) return Outcome::NoRepair;
             propagator_.enqueue_var(p.value_var);
         }
     }
     if (propagator_.run(store_) != kNoConstraint) {
         store_.undo(base_mark_);
-        return false;
+        return Outcome::NoRepair;
     }
     SolveRequest request;
     request.choice = Choice::Best;
     request.budget = model_.options().search_budget;
     request.order = free_vars_;
     request.preferred = preferred_;
-    SolveResult solved = find_solution(model_, store_, propagator_, request);
-    if (solved.status != SolveStatus::Solved) {
+    return take(search_exactly(model_, store_, propagator_, request, set_vars_,
+                               [this](VarId v) { return is_set(v); }));
+}
+
+Edit::Outcome Edit::take(ExactSearch&& found) {
+    if (found.solved.status != SolveStatus::Solved) {
         store_.undo(base_mark_);
-        return false;
+        return Outcome::NoRepair;
     }
-    result_.clear();
-    for (VarId v : set_vars_) result_.push_back({v, store_.lo(v)});
-    for (VarId v : free_vars_) result_.push_back({v, store_.lo(v)});
-    return true;
+    if (!found.exact.unmet.empty()) {
+        store_.undo(base_mark_);
+        conflict_ = Conflict{};
+        conflict_.cps = grabbed_;
+        conflict_.requirements = {model_.constraint(found.exact.unmet.front()).requirement};
+        conflict_.involves_change = true;
+        conflict_.message = inexact_message(model_, found.exact.unmet.front());
+        return Outcome::Inexact;
+    }
+    result_ = std::move(found.values);
+    to_grid_ = std::move(found.exact.on_grid);
+    has_result_ = true;
+    return Outcome::Repaired;
 }
 
 bool Edit::update(std::span<const double> times, std::span<const double> values, bool stop_at_boundary,
@@ -198,19 +425,22 @@ bool Edit::update(std::span<const double> times, std::span<const double> values,
         target_v.push_back(v);
     }
     if (!grab_ok_) return false;
-    if (try_positions(target_t, target_v)) {
-        finish_result();
+    // On failure the edit keeps its previous result (a repaired one, or none); conflict_ says
+    // why: explain() where no repair exists on the grid, take() where none holds exactly.
+    Outcome outcome = try_positions(target_t, target_v);
+    if (outcome == Outcome::Repaired) {
         if (reached) *reached = 1.0;
         return true;
     }
     if (!stop_at_boundary) {
-        explain(target_t, target_v, false);
+        if (outcome == Outcome::NoRepair) explain(target_t, target_v, false);
         return false;
     }
     // The band is per variable; jointly the target may still be infeasible. Go as far along
     // the straight line from the start as a repair exists.
-    if (!try_positions(start_t, start_v)) {
-        explain(start_t, start_v, false);
+    outcome = try_positions(start_t, start_v);
+    if (outcome != Outcome::Repaired) {
+        if (outcome == Outcome::NoRepair) explain(start_t, start_v, false);
         return false;
     }
     double lo = 0, hi = 1;
@@ -221,7 +451,7 @@ bool Edit::update(std::span<const double> times, std::span<const double> values,
             t[i] = start_t[i] + static_cast<int64_t>(std::llround(mid * static_cast<double>(target_t[i] - start_t[i])));
             v[i] = start_v[i] + static_cast<int64_t>(std::llround(mid * static_cast<double>(target_v[i] - start_v[i])));
         }
-        if (try_positions(t, v)) {
+        if (try_positions(t, v) == Outcome::Repaired) {
             lo = mid;
             best_t = t;
             best_v = v;
@@ -230,7 +460,6 @@ bool Edit::update(std::span<const double> times, std::span<const double> values,
         }
     }
     try_positions(best_t, best_v);
-    finish_result();
     if (reached) *reached = lo;
     return true;
 }
@@ -332,64 +561,21 @@ bool Edit::moves(VarId v, int64_t value) const {
     return value != model_.var(v).value || std::binary_search(to_grid_.begin(), to_grid_.end(), v);
 }
 
-namespace {
-
-// The search reasons on grid points, but a variable the solution leaves where it was keeps
-// its exact value, up to half a grid step from its point: next to a neighbour the solution
-// put on a bound, that can break the bound by as much (a capture's values are not on the
-// value grid). Such variables go onto their grid points as well, which may break another
-// constraint of theirs, and so on; on grid points every constraint holds, so this ends. Only
-// variables of the result move (a change below half a step); blocking and kept ones stay
-// exact, so a bound between one of those and a key the result put on a bound can still be off
-// by up to half a step.
-std::vector<VarId> variables_to_grid(const Model& model, const std::vector<std::pair<VarId, int64_t>>& values) {
-    struct Chosen {
-        int64_t index;  // in the result
-        bool on_grid;   // takes the grid value (moved, or put there below), else stays exact
-    };
-    std::unordered_map<VarId, Chosen> result;
-    result.reserve(values.size());
-    for (const auto& [v, index] : values) result.emplace(v, Chosen{index, index != model.var(v).value});
-    auto final_value = [&](VarId v) {
-        auto it = result.find(v);
-        if (it != result.end() && it->second.on_grid) return model.grid_of(v).value(it->second.index);
-        return model.var(v).exact;
-    };
-    std::vector<VarId> to_grid;
-    std::vector<ConstraintId> work;  // the constraints of the result's variables (others hold)
-    for (const auto& [v, index] : values)
-        for (ConstraintId c : model.constraints_of(v)) work.push_back(c);
-    while (!work.empty()) {
-        const ConstraintId c = work.back();
-        work.pop_back();
-        const Constraint& k = model.constraint(c);
-        double x[4];
-        for (int i = 0; i < k.arity; ++i) x[i] = final_value(k.vars[i]);
-        if (k.satisfied(x)) continue;
-        for (int i = 0; i < k.arity; ++i) {
-            auto it = result.find(k.vars[i]);
-            if (it == result.end() || it->second.on_grid) continue;
-            it->second.on_grid = true;
-            to_grid.push_back(k.vars[i]);
-            for (ConstraintId other : model.constraints_of(k.vars[i]))
-                if (other != c) work.push_back(other);
-        }
-    }
-    return to_grid;
-}
-
-}  // namespace
-
-void Edit::finish_result() {
-    to_grid_ = variables_to_grid(model_, result_);
-    std::sort(to_grid_.begin(), to_grid_.end());
-    has_result_ = true;
-}
-
-std::unique_ptr<Edit> Edit::from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values) {
+std::unique_ptr<Edit> Edit::from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values,
+                                             std::optional<std::vector<VarId>> to_grid) {
     std::unique_ptr<Edit> e(new Edit(model));
+    if (!to_grid) {
+        ExactResult exact = make_exact(model, values, [](VarId) { return false; });
+        if (!exact.unmet.empty()) {
+            e->conflict_.requirements = {model.constraint(exact.unmet.front()).requirement};
+            e->conflict_.message = inexact_message(model, exact.unmet.front());
+            return e;
+        }
+        to_grid = std::move(exact.on_grid);
+    }
     e->result_ = std::move(values);
-    e->finish_result();
+    e->to_grid_ = std::move(*to_grid);
+    e->has_result_ = true;
     return e;
 }
 
@@ -420,21 +606,17 @@ bool Edit::repair_all_free() {
         request.order.push_back(v);
         request.preferred.push_back(model_.var(v).value);
     }
-    SolveResult solved = find_solution(model_, store_, propagator_, request);
-    if (solved.status != SolveStatus::Solved) {
-        store_.undo(base_mark_);
+    // nothing is set here: the grabbed CPs are searched for as well
+    const Outcome outcome = take(search_exactly(model_, store_, propagator_, request, {}, [](VarId) { return false; }));
+    if (outcome == Outcome::NoRepair) {
         std::vector<int64_t> t, v;
         for (CpId id : grabbed_) {
             t.push_back(model_.var(model_.cp(id).time_var).value);
             v.push_back(model_.var(model_.cp(id).value_var).value);
         }
         explain(t, v, true);
-        return false;
     }
-    result_.clear();
-    for (VarId v : request.order) result_.push_back({v, store_.lo(v)});
-    finish_result();
-    return true;
+    return outcome == Outcome::Repaired;
 }
 
 void settle_around(Model& model, const std::vector<CpId>& cps, BlockingPolicy policy, Conflict& conflict) {
@@ -473,8 +655,10 @@ std::unique_ptr<Edit> solve_model(Model& model, Choice choice, uint64_t seed, Co
     for (VarId v : kept) store.init(v, model.var(v).value, model.var(v).value);
     Propagator propagator(model);
     ConstraintId failed = propagator.run_all(store);
-    SolveResult solved;
-    if (failed == kNoConstraint) solved = find_solution(model, store, propagator, request);
+    ExactSearch found;
+    if (failed == kNoConstraint)
+        found = search_exactly(model, store, propagator, request, {}, [](VarId) { return false; });
+    const SolveResult& solved = found.solved;
     if (failed != kNoConstraint || solved.status != SolveStatus::Solved) {
         conflict = Conflict{};
         if (failed == kNoConstraint && solved.status == SolveStatus::GaveUp) {
@@ -493,10 +677,13 @@ std::unique_ptr<Edit> solve_model(Model& model, Choice choice, uint64_t seed, Co
                                                                      : join_requirements(model, conflict.requirements));
         fail(MIEN_ERROR_CONFLICT, conflict.message);
     }
-    std::vector<std::pair<VarId, int64_t>> values;
-    values.reserve(all.size());
-    for (VarId v : all) values.push_back({v, store.lo(v)});
-    return Edit::from_assignment(model, std::move(values));
+    if (!found.exact.unmet.empty()) {
+        conflict = Conflict{};
+        conflict.requirements = {model.constraint(found.exact.unmet.front()).requirement};
+        conflict.message = inexact_message(model, found.exact.unmet.front());
+        fail(MIEN_ERROR_CONFLICT, conflict.message);
+    }
+    return Edit::from_assignment(model, std::move(found.values), std::move(found.exact.on_grid));
 }
 
 std::vector<std::pair<double, Interval>> insertion_region(Model& model, ChannelId channel, double t0, double t1) {

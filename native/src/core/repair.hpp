@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -45,6 +46,8 @@ struct Conflict {
     bool involves_change = false;             // the user's change / blocking is part of it
 };
 
+struct ExactSearch;  // repair.cpp
+
 // A pending change. The model is untouched until commit().
 class Edit {
 public:
@@ -74,20 +77,26 @@ public:
     const Conflict& conflict() const { return conflict_; }
     bool has_result() const { return has_result_; }
 
-    // An edit holding a solution computed elsewhere (mien_solve): values per variable.
-    static std::unique_ptr<Edit> from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values);
+    // An edit holding a solution computed elsewhere: values per variable, and (sorted) the
+    // unchanged ones that go onto their grid point; without those, they are worked out, and if
+    // the values cannot hold exactly the edit has no result (conflict() says why).
+    static std::unique_ptr<Edit> from_assignment(Model& model, std::vector<std::pair<VarId, int64_t>> values,
+                                                 std::optional<std::vector<VarId>> to_grid = std::nullopt);
 
 private:
+    enum class Outcome : uint8_t {
+        Repaired,  // result_ holds the repair
+        NoRepair,  // none on the grid (explain() says why)
+        Inexact,   // none that holds exactly next to a blocking key's exact value (conflict_ says)
+    };
+
     explicit Edit(Model& model);
     void collect_free(BlockingPolicy policy);
-    bool try_positions(const std::vector<int64_t>& times, const std::vector<int64_t>& values);
+    Outcome try_positions(const std::vector<int64_t>& times, const std::vector<int64_t>& values);
     void explain(const std::vector<int64_t>& times, const std::vector<int64_t>& values, bool at_grab);
     bool is_set(VarId v) const;
     bool moves(VarId v, int64_t value) const;  // does the result's `value` for v change v?
-    // The result is complete. A variable of it whose grid index does not change keeps its
-    // exact value, except where that would break a constraint the search saw holding on grid
-    // points: those go onto their point (to_grid_; see variables_to_grid in repair.cpp).
-    void finish_result();
+    Outcome take(ExactSearch&& found);  // a search's result becomes the edit's, or not
 
     Model& model_;
     std::vector<CpId> grabbed_;
@@ -101,6 +110,7 @@ private:
     std::vector<Band> bands_;
     std::vector<std::pair<VarId, int64_t>> result_;  // var -> new grid index
     std::vector<VarId> to_grid_;                     // sorted: onto the grid point though unchanged
+                                                     // (see make_exact in repair.cpp)
     std::vector<VarId> frozen_;
     bool has_result_ = false;
     bool grab_ok_ = true;

@@ -49,13 +49,14 @@ Interval random_interval(std::mt19937_64& rng, double lo, double hi) {
     return {a, b};
 }
 
-Problem make_problem(uint64_t seed) {
+// start: the CPs' times and values, in the order of Problem::vars (A0 t, v, A1 t, v, B0 t, v).
+Problem make_problem(uint64_t seed, const std::array<double, 6>& start = {0, 0, 2, 1, 1, 2}) {
     std::mt19937_64 rng(seed);
     Problem p;
     ChannelId a = p.m.add_channel("A", 0, kValueMax, 0);
     ChannelId b = p.m.add_channel("B", 0, kValueMax, 0);
-    auto ia = p.m.set_cps(a, std::vector<double>{0, 2}, std::vector<double>{0, 1});
-    auto ib = p.m.set_cps(b, std::vector<double>{1}, std::vector<double>{2});
+    auto ia = p.m.set_cps(a, std::vector<double>{start[0], start[2]}, std::vector<double>{start[1], start[3]});
+    auto ib = p.m.set_cps(b, std::vector<double>{start[4]}, std::vector<double>{start[5]});
     p.cps = {ia[0], ia[1], ib[0]};
     for (CpId id : p.cps) {
         p.vars.push_back(p.m.cp(id).time_var);
@@ -166,6 +167,45 @@ std::string describe(const Model& m) {
     return out;
 }
 
+// A random drag of one of a problem's CPs: the policy, and where the mouse goes (rng draws
+// in this order: CP, policy flags, window, then time and value).
+struct RandomDrag {
+    CpId grabbed;
+    BlockingPolicy policy;
+    double time, value;
+};
+
+RandomDrag random_drag(const Problem& p, std::mt19937_64& rng) {
+    static const uint32_t policies[] = {MIEN_BLOCK_LOCAL, MIEN_BLOCK_LEFT_TO_RIGHT, MIEN_BLOCK_KEEP_TIMING,
+                                        MIEN_BLOCK_KEEP_VALUES, MIEN_BLOCK_LOCAL | MIEN_BLOCK_KEEP_TIMING, 0};
+    RandomDrag d;
+    d.grabbed = p.cps[rng() % 3];
+    d.policy.flags = policies[rng() % 6];
+    d.policy.window = static_cast<double>(rng() % 4);
+    d.time = static_cast<double>(rng() % (kTimeMax + 1));
+    d.value = static_cast<double>(rng() % (kValueMax + 1));
+    return d;
+}
+
+// The drag's target held in the grabbed CP's band: where update() puts the set variables.
+std::pair<double, double> clamped_target(const Edit& edit, const RandomDrag& d) {
+    const Band band = edit.bands()[0];
+    return {std::clamp(d.time, band.time.lo, band.time.hi), std::clamp(d.value, band.value.lo, band.value.hi)};
+}
+
+// update() to the drag's target. The model must not change before commit, and a refusal must
+// say why.
+bool drag_to(Edit& edit, const Model& m, const Model& before, const RandomDrag& d) {
+    const double t[] = {d.time}, v[] = {d.value};
+    const bool ok = edit.update(t, v, false, nullptr);
+    for (size_t i = 0; i < m.var_count(); ++i) {
+        EXPECT_EQ(m.var(static_cast<VarId>(i)).value, before.var(static_cast<VarId>(i)).value);
+        EXPECT_EQ(m.var(static_cast<VarId>(i)).exact, before.var(static_cast<VarId>(i)).exact);
+    }
+    if (!ok) EXPECT_FALSE(edit.conflict().message.empty());
+    return ok;
+}
+
 }  // namespace
 
 TEST(Properties, PropagationIsSoundAndSearchComplete) {
@@ -242,8 +282,6 @@ TEST(Properties, SearchWithAShortHorizonIsStillSoundAndComplete) {
 
 TEST(Properties, RepairsSatisfyBlockedStayAndExistWhenPossible) {
     int repaired = 0, refused = 0;
-    const uint32_t policies[] = {MIEN_BLOCK_LOCAL, MIEN_BLOCK_LEFT_TO_RIGHT, MIEN_BLOCK_KEEP_TIMING,
-                                 MIEN_BLOCK_KEEP_VALUES, MIEN_BLOCK_LOCAL | MIEN_BLOCK_KEEP_TIMING, 0};
     for (uint64_t seed = 1; seed <= 2500; ++seed) {
         Problem p = make_problem(seed);
         auto solutions = brute_force(p.m, p.vars);
@@ -253,17 +291,13 @@ TEST(Properties, RepairsSatisfyBlockedStayAndExistWhenPossible) {
         for (size_t i = 0; i < p.vars.size(); ++i) p.m.assign(p.vars[i], start[i]);
         for (ChannelId c = 0; c < p.m.channel_count(); ++c) p.m.resort_channel(c);
         ASSERT_TRUE(all_satisfied(p.m));
-        const int which = static_cast<int>(rng() % 3);
-        const CpId grabbed = p.cps[static_cast<size_t>(which)];
-        BlockingPolicy policy{policies[rng() % 6], static_cast<double>(rng() % 4)};
+        const RandomDrag drag = random_drag(p, rng);
+        const CpId grabbed = drag.grabbed;
         Model before = p.m;
-        Edit edit(p.m, {grabbed}, policy);
+        Edit edit(p.m, {grabbed}, drag.policy);
         ASSERT_TRUE(edit.grab_ok()) << "seed " << seed << ": a good animation must be grabbable";
-        const double t = static_cast<double>(rng() % (kTimeMax + 1)), v = static_cast<double>(rng() % (kValueMax + 1));
-        double tt[] = {t}, vv[] = {v};
         // The band holds the target's clamp; pin the set variables at the clamped target.
-        const Band band = edit.bands()[0];
-        const double ct = std::clamp(t, band.time.lo, band.time.hi), cv = std::clamp(v, band.value.lo, band.value.hi);
+        const auto [ct, cv] = clamped_target(edit, drag);
         auto statuses = edit.statuses();
         std::vector<std::pair<VarId, int64_t>> pinned;
         std::vector<VarId> movable;
@@ -279,13 +313,10 @@ TEST(Properties, RepairsSatisfyBlockedStayAndExistWhenPossible) {
                 pinned.push_back({var, p.m.var(var).value});
         }
         const bool possible = !brute_force(p.m, p.vars, pinned).empty();
-        const bool ok = edit.update(tt, vv, false, nullptr);
+        const bool ok = drag_to(edit, p.m, before, drag);
         EXPECT_EQ(ok, possible) << "seed " << seed << ": repair " << (ok ? "found" : "missed") << " a solution";
-        for (size_t i = 0; i < p.m.var_count(); ++i)  // nothing changes before commit
-            ASSERT_EQ(p.m.var(static_cast<VarId>(i)).value, before.var(static_cast<VarId>(i)).value);
         if (!ok) {
             ++refused;
-            EXPECT_FALSE(edit.conflict().message.empty());
             continue;
         }
         edit.commit();
@@ -295,6 +326,73 @@ TEST(Properties, RepairsSatisfyBlockedStayAndExistWhenPossible) {
         EXPECT_DOUBLE_EQ(p.m.cp_value(grabbed), cv) << "seed " << seed;
         for (const auto& [var, value] : pinned) EXPECT_EQ(p.m.var(var).value, value) << "seed " << seed << ": a blocking variable moved";
     }
+    EXPECT_GT(repaired, 500);
+    EXPECT_GT(refused, 20);
+}
+
+// As above, with the values between grid points (a capture's): blocking variables keep those
+// exact values, so a repair must meet every constraint with them exactly, not only on the
+// grid points the search reasons on, or say there is none; and it must find one whenever the
+// free variables have grid points that do.
+TEST(Properties, RepairsNextToValuesBetweenGridPointsHoldExactly) {
+    int repaired = 0, refused = 0, missed = 0;
+    for (uint64_t seed = 1; seed <= 2500; ++seed) {
+        auto solutions = brute_force(make_problem(seed).m, make_problem(seed).vars);
+        if (solutions.empty()) continue;
+        std::mt19937_64 rng(seed * 7919);
+        const auto& grid_start = solutions[rng() % solutions.size()];
+        std::array<double, 6> start;
+        std::uniform_real_distribution<double> offset(-0.45, 0.45);
+        for (size_t i = 0; i < 6; ++i) {
+            start[i] = static_cast<double>(grid_start[i]);
+            if (i % 2 == 1) start[i] = std::clamp(start[i] + offset(rng), 0.0, static_cast<double>(kValueMax));
+        }
+        Problem p = make_problem(seed, start);
+        const RandomDrag drag = random_drag(p, rng);
+        const CpId grabbed = drag.grabbed;
+        Model before = p.m;
+        Edit edit(p.m, {grabbed}, drag.policy);
+        if (!edit.grab_ok()) continue;
+        const auto [ct, cv] = clamped_target(edit, drag);
+        // brute force over the set and free variables on their grid points, the blocking ones
+        // at their exact values
+        std::vector<VarId> searched;
+        std::vector<std::pair<VarId, int64_t>> pinned;
+        for (const auto& st : edit.statuses()) {
+            const ControlPoint& cp = p.m.cp(st.cp);
+            if (st.time != VarStatus::Blocking) searched.push_back(cp.time_var);
+            if (st.value != VarStatus::Blocking) searched.push_back(cp.value_var);
+            if (st.cp == grabbed && st.time == VarStatus::Set) pinned.push_back({cp.time_var, static_cast<int64_t>(ct)});
+            if (st.cp == grabbed && st.value == VarStatus::Set) pinned.push_back({cp.value_var, static_cast<int64_t>(cv)});
+        }
+        const bool possible = !brute_force(p.m, searched, pinned).empty();
+        const bool ok = drag_to(edit, p.m, before, drag);
+        if (possible && !ok) ++missed;
+        if (!ok) {
+            ++refused;
+            continue;
+        }
+        edit.commit();
+        ++repaired;
+        // every constraint of a set or free variable holds exactly (one of blocking variables
+        // alone may have been broken before: a repair leaves those alone)
+        for (ConstraintId c = 0; c < p.m.constraint_count(); ++c) {
+            const Constraint& k = p.m.constraint(c);
+            if (!k.alive) continue;
+            double x[4];
+            bool touched = false;
+            for (int i = 0; i < k.arity; ++i) {
+                x[i] = p.m.var(k.vars[i]).exact;
+                touched = touched || std::find(searched.begin(), searched.end(), k.vars[i]) != searched.end();
+            }
+            EXPECT_TRUE(!touched || k.satisfied(x, 1e-9)) << "seed " << seed << "\n" << describe(p.m);
+        }
+        for (VarId var : p.vars)
+            if (std::find(searched.begin(), searched.end(), var) == searched.end())
+                EXPECT_EQ(p.m.var(var).exact, before.var(var).exact) << "seed " << seed << ": a blocking variable moved";
+    }
+    std::printf("repaired %d, refused %d, of them missed %d\n", repaired, refused, missed);
+    EXPECT_EQ(missed, 0);
     EXPECT_GT(repaired, 500);
     EXPECT_GT(refused, 20);
 }

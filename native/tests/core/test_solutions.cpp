@@ -86,3 +86,59 @@ TEST(Solutions, ADragToTheLimitLeavesEveryConstraintHoldingExactly) {
     EXPECT_DOUBLE_EQ(m.cp_value(cps[1]), 0.6235);
     EXPECT_DOUBLE_EQ(m.cp_value(cps[2]), 0.5);
 }
+
+// A key the repair must not move (kept: Left to Right from frame 2) at 0.09997, between grid
+// points: the search sees 0.1 and would put key 2 at 0.1 + 0.4 = 0.5, a speed of 0.40003 from
+// the real 0.09997. Key 2 goes one step lower, which puts key 3 (0.9, 0.4 above key 2) one step
+// lower too: the search runs again with key 2 kept below 0.5 and propagates that to key 3.
+TEST(Solutions, ARepairNextToAKeptKeyBetweenGridPointsHoldsExactly) {
+    Model m;
+    ChannelId c = m.add_channel("jawOpen", 0, 1, 0);
+    auto cps = m.set_cps(c, std::vector<double>{0, 1, 2, 3}, std::vector<double>{0.0, 0.09997, 0.9, 0.9});
+    speed_limit(m, c, 0.4);
+    Conflict conflict;
+    auto edit = solve_model(m, Choice::Best, 0, conflict, {m.cp(cps[0]).time_var, m.cp(cps[0]).value_var,
+                                                          m.cp(cps[1]).time_var, m.cp(cps[1]).value_var});
+    ASSERT_TRUE(edit);
+    edit->commit();
+    EXPECT_TRUE(all_satisfied(m));
+    EXPECT_EQ(m.cp_value(cps[1]), 0.09997);  // kept: exactly as it was
+    EXPECT_DOUBLE_EQ(m.cp_value(cps[2]), 0.4999);
+    EXPECT_DOUBLE_EQ(m.cp_value(cps[3]), 0.8999);
+}
+
+// Under the local policy the keys outside the window block, at their exact values (and keep
+// timing holds every time, so the speed limit is a bound on the value alone). Key 1 is
+// dragged up as far as the speed limit from blocked key 0 (0.49997) lets it. The search sees
+// 0.5 and allows 0.9, which is 0.40003 above the real key: the drag stops at 0.8999. Dragged
+// to 0.9 without stopping at the boundary, the edit refuses and names the requirement.
+TEST(Solutions, ADragNextToABlockedKeyBetweenGridPointsStopsWhereItHoldsExactly) {
+    Model m;
+    ChannelId c = m.add_channel("jawOpen", 0, 1, 0);
+    auto cps = m.set_cps(c, std::vector<double>{0, 10, 20}, std::vector<double>{0.49997, 0.6, 0.9});
+    speed_limit(m, c, 0.04);  // 0.4 over the 10 frames between keys
+    const Model before = m;
+    {
+        Edit edit(m, {cps[1]}, {MIEN_BLOCK_LOCAL | MIEN_BLOCK_KEEP_TIMING, 5});  // keys 0 and 2 block
+        const double t[] = {10}, v[] = {1.0};
+        double reached = -1;
+        ASSERT_TRUE(edit.update(t, v, true, &reached));
+        EXPECT_LT(reached, 1.0);
+        edit.commit();
+        EXPECT_TRUE(all_satisfied(m));
+        EXPECT_EQ(m.cp_value(cps[0]), 0.49997);
+        EXPECT_DOUBLE_EQ(m.cp_value(cps[1]), 0.8999);
+        EXPECT_EQ(m.cp_value(cps[2]), 0.9);
+    }
+    m = before;
+    Edit edit(m, {cps[1]}, {MIEN_BLOCK_LOCAL | MIEN_BLOCK_KEEP_TIMING, 5});
+    const double t[] = {10}, v[] = {0.8999};
+    EXPECT_TRUE(edit.update(t, v, false, nullptr));
+    const double edge[] = {0.9};
+    EXPECT_FALSE(edit.update(t, edge, false, nullptr));
+    EXPECT_NE(edit.conflict().message.find("speed"), std::string::npos) << edit.conflict().message;
+    EXPECT_NE(edit.conflict().message.find("0.49997"), std::string::npos) << edit.conflict().message;
+    ASSERT_TRUE(edit.has_result());  // the last good position is still the edit's result
+    edit.commit();
+    EXPECT_DOUBLE_EQ(m.cp_value(cps[1]), 0.8999);
+}
