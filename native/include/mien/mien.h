@@ -177,7 +177,8 @@ MIEN_API void mien_edit_cancel(mien_edit *edit);
 
 /* One-shot change: set these CPs to these times/values and repair (begin + update + commit).
  * As in a drag, each set CP is first clamped to its own feasible band (mien_drag_feasible), so
- * a typed value beyond the band lands on its edge. On MIEN_ERROR_CONFLICT (no repair even
+ * a typed value beyond the band lands on its edge (a few grid steps inside it where a blocking
+ * key's exact value, between grid points, puts the exact edge there). On MIEN_ERROR_CONFLICT (no repair even
  * there) the model is exactly as before. */
 MIEN_API mien_status mien_change(mien_model *model, const mien_cp_id *cps, const double *times,
                                  const double *values, int32_t n, const mien_blocking_policy *policy);

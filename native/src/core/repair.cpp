@@ -411,23 +411,46 @@ bool Edit::update(std::span<const double> times, std::span<const double> values,
     const Grid& tg = model_.grid(VarKind::Time);
     const Grid& vg = model_.grid(VarKind::Value);
     std::vector<int64_t> start_t, start_v, target_t, target_v;
+    std::vector<int> inward_t, inward_v;  // per CP: the way into the band where it was clamped
     for (size_t i = 0; i < grabbed_.size(); ++i) {
         const ControlPoint& p = model_.cp(grabbed_[i]);
         const int64_t t0 = model_.var(p.time_var).value, v0 = model_.var(p.value_var).value;
         start_t.push_back(t0);
         start_v.push_back(v0);
-        int64_t t = std::isnan(times[i]) || !is_set(p.time_var) ? t0 : tg.nearest_index(times[i]);
-        int64_t v = std::isnan(values[i]) || !is_set(p.value_var) ? v0 : vg.nearest_index(values[i]);
+        const int64_t want_t = std::isnan(times[i]) || !is_set(p.time_var) ? t0 : tg.nearest_index(times[i]);
+        const int64_t want_v = std::isnan(values[i]) || !is_set(p.value_var) ? v0 : vg.nearest_index(values[i]);
         // The grabbed CP stops at the edge of its band (paper 3.5: it can be moved only there).
-        t = std::clamp(t, tg.ceil_index(bands_[i].time.lo), tg.floor_index(bands_[i].time.hi));
-        v = std::clamp(v, vg.ceil_index(bands_[i].value.lo), vg.floor_index(bands_[i].value.hi));
+        const int64_t t = std::clamp(want_t, tg.ceil_index(bands_[i].time.lo), tg.floor_index(bands_[i].time.hi));
+        const int64_t v = std::clamp(want_v, vg.ceil_index(bands_[i].value.lo), vg.floor_index(bands_[i].value.hi));
         target_t.push_back(t);
         target_v.push_back(v);
+        inward_t.push_back(t < want_t ? -1 : t > want_t ? 1 : 0);
+        inward_v.push_back(v < want_v ? -1 : v > want_v ? 1 : 0);
     }
     if (!grab_ok_) return false;
     // On failure the edit keeps its previous result (a repaired one, or none); conflict_ says
     // why: explain() where no repair exists on the grid, take() where none holds exactly.
     Outcome outcome = try_positions(target_t, target_v);
+    // The band is the grid's view of the blocking variables: next to one whose exact value lies
+    // between grid points, its exact edge can be a step or two inside. A CP clamped to the edge
+    // goes there.
+    const bool clamped = std::any_of(inward_t.begin(), inward_t.end(), [](int d) { return d != 0; }) ||
+                         std::any_of(inward_v.begin(), inward_v.end(), [](int d) { return d != 0; });
+    if (outcome == Outcome::Inexact && clamped) {
+        const Conflict at_edge = conflict_;
+        for (int64_t step = 1; outcome != Outcome::Repaired && step <= kMaxNudge; ++step) {
+            std::vector<int64_t> t = target_t, v = target_v;
+            for (size_t i = 0; i < t.size(); ++i) {
+                t[i] += step * inward_t[i];
+                v[i] += step * inward_v[i];
+            }
+            outcome = try_positions(t, v);
+        }
+        if (outcome != Outcome::Repaired) {  // what is wrong is what the edge broke
+            outcome = Outcome::Inexact;
+            conflict_ = at_edge;
+        }
+    }
     if (outcome == Outcome::Repaired) {
         if (reached) *reached = 1.0;
         return true;

@@ -142,3 +142,22 @@ TEST(Solutions, ADragNextToABlockedKeyBetweenGridPointsStopsWhereItHoldsExactly)
     edit.commit();
     EXPECT_DOUBLE_EQ(m.cp_value(cps[1]), 0.8999);
 }
+
+// A typed value beyond the band is clamped to its edge (mien_change). The band is the grid's
+// view: key 1's time cannot move (keys on frames 9 and 11), and with blocked key 0 at 0.49997
+// the grid allows up to 0.9, while exactly only 0.8999 and below meet the speed limit. The
+// typed 1.0 lands on the exact edge.
+TEST(Solutions, AValueTypedBeyondTheBandLandsOnItsExactEdge) {
+    Model m;
+    ChannelId c = m.add_channel("jawOpen", 0, 1, 0);
+    auto cps = m.set_cps(c, std::vector<double>{9, 10, 11}, std::vector<double>{0.49997, 0.6, 0.9});
+    speed_limit(m, c, 0.4);
+    Edit edit(m, {cps[1]}, {MIEN_BLOCK_LOCAL, 0.5});  // keys 0 and 2 block
+    EXPECT_DOUBLE_EQ(edit.bands()[0].value.hi, 0.9);
+    const double t[] = {10}, v[] = {1.0};
+    ASSERT_TRUE(edit.update(t, v, false, nullptr)) << edit.conflict().message;
+    edit.commit();
+    EXPECT_TRUE(all_satisfied(m));
+    EXPECT_DOUBLE_EQ(m.cp_value(cps[1]), 0.8999);
+    EXPECT_EQ(m.cp_value(cps[0]), 0.49997);
+}
