@@ -104,12 +104,12 @@ private:
     std::unique_ptr<Marks> marks_;
     uint32_t stamp_ = 0;
     bool in_sweep_ = false;
-    bool unary_settled_ = false;
+    bool unary_settled_ = false;  // inside run_all, whose forward sweep reaches every constraint
     const std::vector<uint32_t>* horizon_rank_ = nullptr;
     uint32_t horizon_limit_ = 0;
     bool beyond_horizon(VarId v) const {
         return horizon_rank_ && v < horizon_rank_->size() && (*horizon_rank_)[v] > horizon_limit_;
-    }  // inside run_all, whose forward sweep reaches every constraint
+    }
     PropagationStats stats_;
 };
 

@@ -14,10 +14,21 @@
 
 namespace mien {
 
+// A variable's domain for the search's next round: [index + steps, base_hi] or
+// [base_lo, index - steps], the side of its point where a constraint can hold exactly.
+struct Restriction {
+    VarId var;
+    int64_t lo, hi;
+};
+
 // What make_exact (below) found.
 struct ExactResult {
-    std::vector<VarId> on_grid;       // sorted: unchanged by the result, yet onto their grid point
-    std::vector<ConstraintId> unmet;  // constraints that still break with the exact values
+    struct Unmet {
+        ConstraintId constraint;             // still breaks with the exact values
+        std::optional<Restriction> way_out;  // a free variable of it kept where it can hold
+    };
+    std::vector<VarId> on_grid;  // sorted: unchanged by the result, yet onto their grid point
+    std::vector<Unmet> unmet;
 };
 
 // What search_exactly (below) found.
@@ -60,7 +71,8 @@ constexpr int kExactRounds = 8;
 // - where the exact one lies outside the result (blocking, kept: it must not move at all), a
 //   free variable of the broken constraint moves a few grid steps, to where every one of its
 //   constraints holds exactly. Set variables (the user's values) are not moved that way.
-// What neither mends is `unmet` (search_exactly then searches again). `values` gets the moves.
+// What neither mends is `unmet`, each with the side of its point a free variable would have to
+// be kept on for it to hold (search_exactly then searches again). `values` gets the moves.
 ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>>& values,
                        const std::function<bool(VarId)>& is_set) {
     struct Chosen {
@@ -89,9 +101,10 @@ ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>
             if (!holds(c)) return false;
         return true;
     };
-    // A free variable of k (all on their grid points by now), a few steps from its point, with
-    // every one of its constraints holding there.
-    auto nudge = [&](const Constraint& k) -> std::optional<VarId> {
+    // A free variable of k (all on their grid points by now) moved a few steps from its point,
+    // nearest first, to where meets(v) holds; values holds it there. The variable and the point
+    // it left, or none (and nothing moved).
+    auto step_to = [&](const Constraint& k, const auto& meets) -> std::optional<std::pair<VarId, int64_t>> {
         for (int64_t step = 1; step <= kMaxNudge; ++step)
             for (int i = 0; i < k.arity; ++i) {
                 const VarId v = k.vars[i];
@@ -102,13 +115,14 @@ ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>
                 for (int64_t to : {was + step, was - step}) {
                     if (to < model.var(v).base_lo || to > model.var(v).base_hi) continue;
                     index = to;
-                    if (holds_around(v)) return v;
+                    if (meets(v)) return std::pair{v, was};
                 }
                 index = was;
             }
         return std::nullopt;
     };
     ExactResult out;
+    std::vector<ConstraintId> broken;
     std::vector<ConstraintId> work;  // the constraints of the result's variables (others hold)
     for (const auto& [v, index] : values)
         for (ConstraintId c : model.constraints_of(v)) work.push_back(c);
@@ -126,60 +140,30 @@ ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>
             for (ConstraintId other : model.constraints_of(k.vars[i])) work.push_back(other);
         }
         if (snapped) continue;
-        if (const std::optional<VarId> moved = nudge(k))
-            out.on_grid.push_back(*moved);  // even if back where it was: it takes the point checked
+        // a nudge: every constraint of the moved variable holds where it goes
+        if (const auto moved = step_to(k, holds_around))
+            out.on_grid.push_back(moved->first);  // even if back where it was: it takes the point checked
         else
-            out.unmet.push_back(c);
+            broken.push_back(c);
     }
     std::sort(out.on_grid.begin(), out.on_grid.end());
     out.on_grid.erase(std::unique(out.on_grid.begin(), out.on_grid.end()), out.on_grid.end());
-    std::sort(out.unmet.begin(), out.unmet.end());
-    out.unmet.erase(std::unique(out.unmet.begin(), out.unmet.end()), out.unmet.end());
-    // a constraint mended later (a nudge of a neighbour) is no longer unmet
-    std::erase_if(out.unmet, holds);
-    return out;
-}
-
-// For a constraint make_exact left unmet: a free variable of it and the side of its point
-// where a few steps meet the constraint with everything else as the result has it (as a
-// domain: [index + steps, base_hi] or [base_lo, index - steps]).
-struct Restriction {
-    VarId var;
-    int64_t lo, hi;
-};
-
-std::optional<Restriction> restriction_for(const Model& model, const std::vector<std::pair<VarId, int64_t>>& values,
-                                           const std::unordered_map<VarId, size_t>& slot_of,
-                                           const std::vector<VarId>& on_grid, ConstraintId c,
-                                           const std::function<bool(VarId)>& is_set) {
-    const Constraint& k = model.constraint(c);
-    const size_t kNone = SIZE_MAX;
-    size_t slot[4] = {kNone, kNone, kNone, kNone};
-    double x[4];
-    for (int i = 0; i < k.arity; ++i) {
-        const VarId v = k.vars[i];
-        x[i] = model.var(v).exact;
-        auto it = slot_of.find(v);
-        if (it == slot_of.end()) continue;
-        slot[i] = it->second;
-        if (values[slot[i]].second != model.var(v).value || std::binary_search(on_grid.begin(), on_grid.end(), v))
-            x[i] = model.grid_of(v).value(values[slot[i]].second);
-    }
-    for (int64_t step = 1; step <= kMaxNudge; ++step)
-        for (int i = 0; i < k.arity; ++i) {
-            if (slot[i] == kNone || is_set(k.vars[i])) continue;
-            const Variable& var = model.var(k.vars[i]);
-            const int64_t index = values[slot[i]].second;
-            const double was = x[i];
-            for (int64_t to : {index + step, index - step}) {
-                if (to < var.base_lo || to > var.base_hi) continue;
-                x[i] = model.grid_of(k.vars[i]).value(to);
-                const bool meets = k.satisfied(x);
-                x[i] = was;
-                if (meets) return to > index ? Restriction{k.vars[i], to, var.base_hi} : Restriction{k.vars[i], var.base_lo, to};
-            }
+    std::sort(broken.begin(), broken.end());
+    broken.erase(std::unique(broken.begin(), broken.end()), broken.end());
+    for (ConstraintId c : broken) {
+        if (holds(c)) continue;  // mended later, by a nudge of a neighbour
+        // Where this constraint alone would hold: the variable goes back, the next search decides.
+        ExactResult::Unmet unmet{c, std::nullopt};
+        if (const auto moved = step_to(model.constraint(c), [&](VarId) { return holds(c); })) {
+            const auto [v, was] = *moved;
+            int64_t& index = values[result.at(v).slot].second;
+            const Variable& var = model.var(v);
+            unmet.way_out = index > was ? Restriction{v, index, var.base_hi} : Restriction{v, var.base_lo, index};
+            index = was;
         }
-    return std::nullopt;
+        out.unmet.push_back(unmet);
+    }
+    return out;
 }
 
 // find_solution, then make_exact. Where a constraint still breaks next to an exact value
@@ -204,14 +188,9 @@ ExactSearch search_exactly(const Model& model, DomainStore& store, Propagator& p
         for (VarId v : request.order) out.values.push_back({v, store.lo(v)});
         out.exact = make_exact(model, out.values, is_set);
         if (out.exact.unmet.empty() || round + 1 == kExactRounds) break;
-        std::unordered_map<VarId, size_t> slot_of;
-        slot_of.reserve(out.values.size());
-        for (size_t i = 0; i < out.values.size(); ++i) slot_of.emplace(out.values[i].first, i);
-        const size_t before = restrictions.size();
-        for (ConstraintId c : out.exact.unmet)
-            if (std::optional<Restriction> r = restriction_for(model, out.values, slot_of, out.exact.on_grid, c, is_set))
-                restrictions.push_back(*r);
-        if (restrictions.size() != before + out.exact.unmet.size()) break;
+        const auto stuck = [](const ExactResult::Unmet& u) { return !u.way_out; };
+        if (std::any_of(out.exact.unmet.begin(), out.exact.unmet.end(), stuck)) break;
+        for (const ExactResult::Unmet& u : out.exact.unmet) restrictions.push_back(*u.way_out);
         // search again from the solution's starting point, the restrictions added
         store.undo(mark);
         bool narrowed = true;
@@ -228,7 +207,9 @@ ExactSearch search_exactly(const Model& model, DomainStore& store, Propagator& p
     return out;
 }
 
-std::string inexact_message(const Model& model, ConstraintId c) {
+// No result holds exactly: the conflict names the constraint's requirement and the protected
+// value next to it.
+Conflict inexact_conflict(const Model& model, ConstraintId c) {
     const Constraint& k = model.constraint(c);
     std::string next_to = "a protected key";
     for (int i = 0; i < k.arity; ++i) {
@@ -239,8 +220,11 @@ std::string inexact_message(const Model& model, ConstraintId c) {
             break;
         }
     }
-    return fmt::format("no repair on the grid meets {} exactly next to {}", join_requirements(model, {k.requirement}),
-                       next_to);
+    Conflict conflict;
+    conflict.requirements = {k.requirement};
+    conflict.message = fmt::format("no repair on the grid meets {} exactly next to {}",
+                                   join_requirements(model, conflict.requirements), next_to);
+    return conflict;
 }
 
 }  // namespace
@@ -387,11 +371,9 @@ Edit::Outcome Edit::take(ExactSearch&& found) {
     }
     if (!found.exact.unmet.empty()) {
         store_.undo(base_mark_);
-        conflict_ = Conflict{};
+        conflict_ = inexact_conflict(model_, found.exact.unmet.front().constraint);
         conflict_.cps = grabbed_;
-        conflict_.requirements = {model_.constraint(found.exact.unmet.front()).requirement};
         conflict_.involves_change = true;
-        conflict_.message = inexact_message(model_, found.exact.unmet.front());
         return Outcome::Inexact;
     }
     result_ = std::move(found.values);
@@ -412,6 +394,7 @@ bool Edit::update(std::span<const double> times, std::span<const double> values,
     const Grid& vg = model_.grid(VarKind::Value);
     std::vector<int64_t> start_t, start_v, target_t, target_v;
     std::vector<int> inward_t, inward_v;  // per CP: the way into the band where it was clamped
+    bool clamped = false;
     for (size_t i = 0; i < grabbed_.size(); ++i) {
         const ControlPoint& p = model_.cp(grabbed_[i]);
         const int64_t t0 = model_.var(p.time_var).value, v0 = model_.var(p.value_var).value;
@@ -426,6 +409,7 @@ bool Edit::update(std::span<const double> times, std::span<const double> values,
         target_v.push_back(v);
         inward_t.push_back(t < want_t ? -1 : t > want_t ? 1 : 0);
         inward_v.push_back(v < want_v ? -1 : v > want_v ? 1 : 0);
+        clamped = clamped || t != want_t || v != want_v;
     }
     if (!grab_ok_) return false;
     // On failure the edit keeps its previous result (a repaired one, or none); conflict_ says
@@ -434,8 +418,6 @@ bool Edit::update(std::span<const double> times, std::span<const double> values,
     // The band is the grid's view of the blocking variables: next to one whose exact value lies
     // between grid points, its exact edge can be a step or two inside. A CP clamped to the edge
     // goes there.
-    const bool clamped = std::any_of(inward_t.begin(), inward_t.end(), [](int d) { return d != 0; }) ||
-                         std::any_of(inward_v.begin(), inward_v.end(), [](int d) { return d != 0; });
     if (outcome == Outcome::Inexact && clamped) {
         const Conflict at_edge = conflict_;
         for (int64_t step = 1; outcome != Outcome::Repaired && step <= kMaxNudge; ++step) {
@@ -590,8 +572,7 @@ std::unique_ptr<Edit> Edit::from_assignment(Model& model, std::vector<std::pair<
     if (!to_grid) {
         ExactResult exact = make_exact(model, values, [](VarId) { return false; });
         if (!exact.unmet.empty()) {
-            e->conflict_.requirements = {model.constraint(exact.unmet.front()).requirement};
-            e->conflict_.message = inexact_message(model, exact.unmet.front());
+            e->conflict_ = inexact_conflict(model, exact.unmet.front().constraint);
             return e;
         }
         to_grid = std::move(exact.on_grid);
@@ -701,9 +682,7 @@ std::unique_ptr<Edit> solve_model(Model& model, Choice choice, uint64_t seed, Co
         fail(MIEN_ERROR_CONFLICT, conflict.message);
     }
     if (!found.exact.unmet.empty()) {
-        conflict = Conflict{};
-        conflict.requirements = {model.constraint(found.exact.unmet.front()).requirement};
-        conflict.message = inexact_message(model, found.exact.unmet.front());
+        conflict = inexact_conflict(model, found.exact.unmet.front().constraint);
         fail(MIEN_ERROR_CONFLICT, conflict.message);
     }
     return Edit::from_assignment(model, std::move(found.values), std::move(found.exact.on_grid));
