@@ -7,6 +7,7 @@
 #include <set>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "capi/handle.hpp"
@@ -15,6 +16,18 @@
 #include "check/state.hpp"
 
 using mien::guarded;
+
+namespace {
+
+// A channel's between-key samples for the next check; none: the channel has none.
+void set_samples(mien_model* model, mien_channel_id channel, mien::CheckSamples samples) {
+    if (samples.times.empty())
+        model->check->samples.erase(channel);
+    else
+        model->check->samples[channel] = std::move(samples);
+}
+
+}  // namespace
 
 extern "C" {
 
@@ -53,10 +66,7 @@ MIEN_API mien_status mien_check_samples(mien_model* model, mien_channel_id chann
                                                             ": sample times must be strictly increasing (sample " +
                                                             std::to_string(i) + ")");
         }
-        if (n == 0)
-            model->check->samples.erase(channel);
-        else
-            model->check->samples[channel] = std::move(samples);
+        set_samples(model, channel, std::move(samples));
         return MIEN_OK;
     });
 }
@@ -108,12 +118,7 @@ MIEN_API mien_status mien_check_curves(mien_model* model, const mien_check_curve
         std::vector<std::pair<mien_channel_id, mien::CheckSamples>> computed;
         computed.reserve(views.size());
         for (const auto& [channel, view] : views) computed.emplace_back(channel, mien::curve_samples(view));
-        for (auto& [channel, samples] : computed) {
-            if (samples.times.empty())
-                model->check->samples.erase(channel);
-            else
-                model->check->samples[channel] = std::move(samples);
-        }
+        for (auto& [channel, samples] : computed) set_samples(model, channel, std::move(samples));
         return MIEN_OK;
     });
 }
