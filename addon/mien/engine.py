@@ -293,24 +293,29 @@ def last_error():
     return lib().mien_last_error().decode("utf-8", "replace")
 
 
+def _c_array(values, typecode, ctype):
+    """A ctypes array over the numbers in `values`, in bulk: an array(typecode) is used as it
+    is, any other sequence is converted to one (the ctypes array keeps it alive)."""
+    a = values if isinstance(values, array.array) and values.typecode == typecode else array.array(typecode, values)
+    return (ctype * len(a)).from_buffer(a)
+
+
 def _dbl(values):
-    n = len(values)
-    return (c_double * n)(*values) if n else (c_double * 1)()
+    return _c_array(values, "d", c_double) if len(values) else (c_double * 1)()
 
 
 def _i64(values):
-    n = len(values)
-    return (c_int64 * n)(*values) if n else (c_int64 * 1)()
+    return _c_array(values, "q", c_int64) if len(values) else (c_int64 * 1)()
 
 
 def _array_ptr(values, keep, typecode, ctype):
-    """A ctype* over `values` (an array(typecode) is used as it is, any other sequence of
-    numbers is converted), kept alive in `keep`; None for a missing or empty one."""
+    """A ctype* over `values` (as _c_array), kept alive in `keep`; None for a missing or
+    empty one."""
     if values is None or len(values) == 0:
         return None
-    a = values if isinstance(values, array.array) and values.typecode == typecode else array.array(typecode, values)
+    a = _c_array(values, typecode, ctype)
     keep.append(a)
-    return ctypes.cast((ctype * len(a)).from_buffer(a), POINTER(ctype))
+    return ctypes.cast(a, POINTER(ctype))
 
 
 def _dbuf(values, keep):
