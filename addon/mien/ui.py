@@ -29,11 +29,9 @@ def _library_box(layout, context):
     box = layout.box()
     box.alert = True
     col = box.column(align=True)
-    for i, chunk in enumerate(_wrap(context, "Mien's engine (libmien) is not loaded", indent=44)):
-        col.label(text=chunk, icon='ERROR' if i == 0 else 'BLANK1')
-    msg = engine.load_error() or "libmien has not been loaded yet"
-    for chunk in _wrap(context, msg, indent=24):
-        col.label(text=chunk)
+    _wrapped_label(col, context, "Mien's engine (libmien) is not loaded", indent=44, icon='ERROR')
+    _wrapped_label(col, context, engine.load_error() or "libmien has not been loaded yet",
+                   indent=24)
     box.operator("mien.reload_library", icon='FILE_REFRESH')
     return False
 
@@ -76,6 +74,13 @@ def _wrap(context, text, indent=0):
     return out
 
 
+def _wrapped_label(layout, context, text, indent=0, icon='NONE'):
+    """text as labels of `layout`, one per line _wrap() cuts; an icon goes on the first line,
+    the others are indented as far (a blank icon)."""
+    for i, chunk in enumerate(_wrap(context, text, indent=indent)):
+        layout.label(text=chunk, icon=icon if i == 0 or icon == 'NONE' else 'BLANK1')
+
+
 class _MienPanel:
     bl_region_type = 'UI'
     bl_category = "Mien"
@@ -95,8 +100,7 @@ class MIEN_PT_main(_MienPanel, bpy.types.Panel):
         layout.prop(props, "enabled", toggle=True,
                     icon='LOCKED' if props.enabled else 'UNLOCKED')
         if obj is None:
-            for i, chunk in enumerate(_wrap(context, "Select a mesh with shape keys", indent=20)):
-                layout.label(text=chunk, icon='INFO' if i == 0 else 'BLANK1')
+            _wrapped_label(layout, context, "Select a mesh with shape keys", indent=20, icon='INFO')
             return
         s = runtime.get_session(context, create=props.enabled)
         col = layout.column(align=True)
@@ -104,24 +108,18 @@ class MIEN_PT_main(_MienPanel, bpy.types.Panel):
             err = runtime.session_error(obj)
             if err:
                 col.alert = True
-                for chunk in _wrap(context, err):
-                    col.label(text=chunk)
+                _wrapped_label(col, context, err)
             else:
-                for chunk in _wrap(context, "%s: not read yet (turn enforcement on)" % obj.name):
-                    col.label(text=chunk)
+                _wrapped_label(col, context, "%s: not read yet (turn enforcement on)" % obj.name)
             return
         n_anim = sum(1 for ch in s.channels if ch.good is not None)
-        for chunk in _wrap(context, "%s: %d channels, %d animated" % (obj.name, len(s.channels),
-                                                                     n_anim)):
-            col.label(text=chunk)
+        _wrapped_label(col, context, "%s: %d channels, %d animated" % (obj.name, len(s.channels),
+                                                                      n_anim))
         if s.build_error:
             col.alert = True
-            for chunk in _wrap(context, s.build_error):
-                col.label(text=chunk)
+            _wrapped_label(col, context, s.build_error)
         if s.status:
-            col = layout.column(align=True)
-            for chunk in _wrap(context, s.status):
-                col.label(text=chunk)
+            _wrapped_label(layout.column(align=True), context, s.status)
         col = layout.column(align=True)  # one per row: side by side both labels clip
         col.prop(props, "show_overlay", toggle=True, icon='OVERLAY')
         col.prop(props, "show_insertion", toggle=True, icon='KEYFRAME')
@@ -164,12 +162,10 @@ class MIEN_PT_requirements(_MienPanel, bpy.types.Panel):
             origins = sorted({r.get("origin", "") for r in items})
             row.label(text="%s (%d)" % (set_name or "(no set)", len(items)))
             col = box.column(align=True)
-            for chunk in _wrap(context, "source: " + ", ".join(sources), indent=12):
-                col.label(text=chunk)
+            _wrapped_label(col, context, "source: " + ", ".join(sources), indent=12)
             if origins:
-                for i, chunk in enumerate(_wrap(context, ", ".join(o for o in origins if o),
-                                                indent=32)):
-                    col.label(text=chunk, icon='FILE' if i == 0 else 'BLANK1')
+                _wrapped_label(col, context, ", ".join(o for o in origins if o), indent=32,
+                               icon='FILE')
         srcs = info.get("sources", [])
         if srcs:
             layout.label(text="Sources:")
@@ -270,8 +266,7 @@ class MIEN_PT_conflict(_MienPanel, bpy.types.Panel):
         props = context.scene.mien
         col = self.layout.column(align=True)
         col.alert = True
-        for chunk in _wrap(context, props.last_conflict or "No acceptable repair"):
-            col.label(text=chunk)
+        _wrapped_label(col, context, props.last_conflict or "No acceptable repair")
         if props.last_conflict_requirements:
             col.label(text="Requirements in the way:")
             for name in props.last_conflict_requirements.split(", "):
@@ -298,9 +293,8 @@ class MIEN_PT_check(_MienPanel, bpy.types.Panel):
         op = row.operator("mien.repair", text="Repair", icon='MODIFIER')
         op.dry_run = False
         if props.checked >= 0:
-            for chunk in _wrap(context, "%d violations in %d constraints" % (len(props.violations),
-                                                                            props.checked)):
-                layout.label(text=chunk)
+            _wrapped_label(layout, context, "%d violations in %d constraints" % (
+                len(props.violations), props.checked))
         if len(props.violations):
             layout.template_list("MIEN_UL_violations", "", props, "violations", props,
                                  "violations_index", rows=6)
@@ -313,17 +307,14 @@ class MIEN_PT_check(_MienPanel, bpy.types.Panel):
                              "channels: %s" % v.channels, "frames: %s" % v.frames,
                              "measured %.5g, allowed [%.5g, %.5g]" % (v.measured, v.allowed_lo,
                                                                       v.allowed_hi)):
-                    for chunk in _wrap(context, line, indent=12):
-                        col.label(text=chunk)
+                    _wrapped_label(col, context, line, indent=12)
         if props.repair_summary:
             box = layout.box()
             col = box.column(align=True)
-            for chunk in _wrap(context, props.repair_summary, indent=12):
-                col.label(text=chunk)
+            _wrapped_label(col, context, props.repair_summary, indent=12)
             for ln in props.repair_lines[:20]:
-                for chunk in _wrap(context, "%s: %d keys, max dt %.3g, max dv %.4g" % (
-                        ln.channel, ln.keys, ln.largest_time, ln.largest_value), indent=12):
-                    col.label(text=chunk)
+                _wrapped_label(col, context, "%s: %d keys, max dt %.3g, max dv %.4g" % (
+                    ln.channel, ln.keys, ln.largest_time, ln.largest_value), indent=12)
             if len(props.repair_lines) > 20:
                 col.label(text="... %d more channels" % (len(props.repair_lines) - 20))
 
