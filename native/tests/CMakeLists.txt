@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # One test binary per area so that areas build and fail separately.
-foreach(area core requirements check)
+foreach(area core requirements check capi)
   file(GLOB area_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(area_sources)
     add_executable(mien_${area}_tests ${area_sources})

@@ -150,7 +150,9 @@ MIEN_API mien_status mien_edit_changes(const mien_edit* edit, mien_cp_id* cps, d
 }
 
 MIEN_API mien_status mien_edit_commit(mien_edit* edit) {
-    mien_status status = guarded([&] {
+    if (!edit || !edit->edit) return guarded([] { fail(MIEN_ERROR_INVALID_ARGUMENT, "edit is NULL"); return MIEN_OK; });
+    // A commit writes many keys: all of them, or none if it fails part way.
+    mien_status status = transactional(edit->owner, [&] {
         Edit& e = edit_of(edit);
         if (!e.has_result()) fail(MIEN_ERROR_INVALID_ARGUMENT, "the edit has no result to commit (no successful update)");
         edit->owner->model.clear_changed_channels();
@@ -165,7 +167,7 @@ MIEN_API void mien_edit_cancel(mien_edit* edit) { delete edit; }
 
 MIEN_API mien_status mien_change(mien_model* model, const mien_cp_id* cps, const double* times, const double* values,
                                  int32_t n, const mien_blocking_policy* policy) {
-    return guarded([&] {
+    return transactional(model, [&] {
         Model& m = model_of(model);
         MIEN_REQUIRE(times && values, "times or values is NULL");
         Edit e(m, cp_list(cps, n), policy_of(policy));

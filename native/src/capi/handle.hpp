@@ -71,18 +71,22 @@ mien_status guarded(Body&& body) noexcept {
 }
 
 // Runs a mutation of the model; if it throws, the model (and requirement state) are restored
-// to exactly what they were.
+// to exactly what they were. The model takes itself back through its undo log, at the cost of
+// what the call changed; the requirement state (loaded texts, the expression library, actions
+// and local constraints, none of it per key) is copied.
 template <typename Body>
 mien_status transactional(mien_model* handle, Body&& body) noexcept {
     return guarded([&]() -> mien_status {
-        Model saved = handle->model;
+        if (!handle) fail(MIEN_ERROR_INVALID_ARGUMENT, "model is NULL");
         auto saved_requirements = copy_requirements_state(*handle->requirements);
+        handle->model.begin_change();
         try {
-            return body();
+            const mien_status status = body();
+            handle->model.keep_change();
+            return status;
         } catch (...) {
-            handle->model = std::move(saved);
+            handle->model.roll_back_change();
             handle->requirements = std::move(saved_requirements);
-            handle->feasibility.invalidate();
             throw;
         }
     });

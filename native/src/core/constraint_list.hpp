@@ -47,14 +47,25 @@ public:
         if (size_ == capacity_) grow();
         data()[size_++] = id;
     }
-    // Remove one occurrence (order is not kept). Returns false if absent.
-    bool erase(ConstraintId id) {
+    // Remove one occurrence: the last entry takes its place. Returns where it was, or -1 if
+    // absent.
+    int32_t erase(ConstraintId id) {
         ConstraintId* d = data();
         ConstraintId* it = std::find(d, d + size_, id);
-        if (it == d + size_) return false;
+        if (it == d + size_) return -1;
         *it = d[--size_];
-        return true;
+        return static_cast<int32_t>(it - d);
     }
+    // Undo erase(id) that returned `position`: the list is exactly as before it.
+    void unerase(ConstraintId id, int32_t position) {
+        if (static_cast<uint32_t>(position) == size_) {
+            push_back(id);
+            return;
+        }
+        push_back(data()[position]);
+        data()[position] = id;
+    }
+    void pop_back() { --size_; }
 
 private:
     bool on_heap() const { return capacity_ > kInline; }

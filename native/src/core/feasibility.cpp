@@ -20,8 +20,8 @@ ConstraintId Feasibility::propagate_all() {
 }
 
 ConstraintId Feasibility::refresh() {
-    if (!computed_ || failed_ != kNoConstraint) return propagate_all();
     auto& journal = model_.journal();
+    if (!computed_ || failed_ != kNoConstraint || journal.overflowed) return propagate_all();
     last_reset_ = 0;
     if (!journal.loosened.empty()) {
         // Removing a constraint can only widen domains, and only in its connected part of the

@@ -30,6 +30,62 @@ Model::Model(ModelOptions options) : options_(options) {
     value_grid_ = Grid(options_.value_step);
 }
 
+// ---- changes that can be taken back ---------------------------------------------------------
+
+void Model::begin_change() {
+    Checkpoint c;
+    c.log = undo_.size();
+    c.channels = channels_.size();
+    c.cps = cps_.size();
+    c.vars = vars_.size();
+    c.constraints = constraints_.size();
+    c.requirements = requirements_.size();
+    c.alive_constraints = alive_constraints_;
+    c.auto_align = auto_align_;
+    c.expanding = expanding_;
+    c.changed_channels = changed_channels_;
+    c.journal_added = journal_.added.size();
+    c.journal_loosened = journal_.loosened.size();
+    c.journal_generation = journal_.generation;
+    checkpoints_.push_back(std::move(c));
+}
+
+void Model::keep_change() {
+    const size_t mark = checkpoints_.back().log;
+    checkpoints_.pop_back();
+    // An outer change may still be taken back, and needs what this one recorded.
+    if (checkpoints_.empty()) undo_.drop_to(mark);
+}
+
+void Model::roll_back_change() {
+    Checkpoint c = std::move(checkpoints_.back());
+    checkpoints_.pop_back();
+    undo_.undo_to(c.log, *this);
+    auto truncate = [](auto& v, size_t n) { v.erase(v.begin() + static_cast<std::ptrdiff_t>(n), v.end()); };
+    truncate(channels_, c.channels);
+    truncate(ordering_, c.channels);
+    truncate(cps_, c.cps);
+    truncate(vars_, c.vars);
+    truncate(var_constraints_, c.vars);
+    truncate(constraints_, c.constraints);
+    truncate(cores_, c.constraints);
+    truncate(requirements_, c.requirements);
+    truncate(requirement_alive_, c.requirements);
+    alive_constraints_ = c.alive_constraints;
+    auto_align_ = c.auto_align;
+    expanding_ = c.expanding;
+    changed_channels_ = std::move(c.changed_channels);
+    if (journal_.generation == c.journal_generation) {
+        truncate(journal_.added, c.journal_added);
+        truncate(journal_.loosened, c.journal_loosened);
+    } else {
+        // Emptied during the change: what was in it before is gone, so Feasibility must start
+        // over.
+        journal_.clear();
+        journal_.overflowed = true;
+    }
+}
+
 // ---- channels and CPs ------------------------------------------------------------------
 
 ChannelId Model::add_channel(const std::string& name, double vmin, double vmax, double neutral) {
@@ -57,6 +113,7 @@ std::optional<ChannelId> Model::find_channel(const std::string& name) const {
 }
 
 VarId Model::new_var(VarKind kind, CpId cp, double exact) {
+    fail_if_injected();
     Variable v;
     v.kind = kind;
     v.cp = cp;
@@ -71,9 +128,97 @@ VarId Model::new_var(VarKind kind, CpId cp, double exact) {
         v.base_lo = g.ceil_index(ch.value_min);
         v.base_hi = g.floor_index(ch.value_max);
     }
+    if (!free_var_ids_.empty()) {
+        const VarId id = free_var_ids_.back();
+        free_var_ids_.pop_back();
+        if (changing())
+            on_undo([id, old = vars_[id]](Model& m) {
+                m.vars_[id] = old;
+                m.free_var_ids_.push_back(id);
+            });
+        vars_[id] = v;
+        // Its constraint list is empty (a variable is freed with all its constraints), but the
+        // feasible intervals may still hold the domain of its former life.
+        journal_.loosened.push_back(id);
+        note_journal();
+        return id;
+    }
     vars_.push_back(v);
     var_constraints_.emplace_back();
     return static_cast<VarId>(vars_.size()) - 1;
+}
+
+void Model::free_var(VarId v) {
+    vars_[v].alive = false;
+    free_var_ids_.push_back(v);
+    if (changing())
+        on_undo([v](Model& m) {
+            m.free_var_ids_.pop_back();
+            m.vars_[v].alive = true;
+        });
+}
+
+void Model::detach_cp(CpId id) {
+    ControlPoint& p = cps_[static_cast<size_t>(id)];
+    if (logs_cp(id)) on_undo([id, channel = p.channel](Model& m) { m.cps_[static_cast<size_t>(id)].channel = channel; });
+    p.channel = -1;
+}
+
+void Model::insert_in_channel(ChannelId c, int32_t index, CpId id) {
+    auto& list = channels_[c].cps;
+    list.insert(list.begin() + index, id);
+    if (logs_channel(c))
+        on_undo([c, index](Model& m) {
+            auto& l = m.channels_[c].cps;
+            l.erase(l.begin() + index);
+        });
+}
+
+void Model::erase_from_channel(ChannelId c, int32_t index) {
+    auto& list = channels_[c].cps;
+    const CpId id = list[static_cast<size_t>(index)];
+    list.erase(list.begin() + index);
+    if (logs_channel(c))
+        on_undo([c, index, id](Model& m) {
+            auto& l = m.channels_[c].cps;
+            l.insert(l.begin() + index, id);
+        });
+}
+
+void Model::replace_channel_list(ChannelId c, std::vector<CpId> list) {
+    if (logs_channel(c)) {
+        auto old = std::make_shared<std::vector<CpId>>(std::move(channels_[c].cps));
+        on_undo([c, old](Model& m) { m.channels_[c].cps = std::move(*old); });
+    }
+    channels_[c].cps = std::move(list);
+}
+
+void Model::insert_ordering(ChannelId c, int32_t position, ConstraintId id) {
+    auto& ord = ordering_[c];
+    ord.insert(ord.begin() + position, id);
+    if (logs_channel(c))
+        on_undo([c, position](Model& m) {
+            auto& o = m.ordering_[c];
+            o.erase(o.begin() + position);
+        });
+}
+
+void Model::erase_ordering(ChannelId c, int32_t position) {
+    auto& ord = ordering_[c];
+    const ConstraintId id = ord[static_cast<size_t>(position)];
+    ord.erase(ord.begin() + position);
+    if (logs_channel(c))
+        on_undo([c, position, id](Model& m) {
+            auto& o = m.ordering_[c];
+            o.insert(o.begin() + position, id);
+        });
+}
+
+void Model::note_journal() {
+    const size_t entries = journal_.added.size() + journal_.loosened.size();
+    if (entries <= vars_.size() + constraints_.size() + 1024) return;
+    journal_.clear();
+    journal_.overflowed = true;
 }
 
 bool Model::valid_cp(CpId id) const {
@@ -98,7 +243,17 @@ std::pair<int32_t, int32_t> Model::cps_in_time_range(ChannelId c, double t0, dou
     return {static_cast<int32_t>(first - list.begin()), static_cast<int32_t>(last - list.begin())};
 }
 
+void Model::fail_if_injected() {
+    if (failure_countdown_ > 0 && --failure_countdown_ == 0) fail(MIEN_ERROR_INTERNAL, "injected failure");
+}
+
 void Model::assign(VarId v, int64_t index) {
+    fail_if_injected();
+    if (logs_var(v))
+        on_undo([v, value = vars_[v].value, exact = vars_[v].exact](Model& m) {
+            m.vars_[v].value = value;
+            m.vars_[v].exact = exact;
+        });
     vars_[v].value = index;
     vars_[v].exact = grid_of(v).value(index);
 }
@@ -109,9 +264,11 @@ void Model::resort_channel(ChannelId c) {
         return vars_[cp(a).time_var].value < vars_[cp(b).time_var].value;
     });
     if (sorted) return;
-    std::stable_sort(list.begin(), list.end(), [&](CpId a, CpId b) {
+    std::vector<CpId> resorted = list;
+    std::stable_sort(resorted.begin(), resorted.end(), [&](CpId a, CpId b) {
         return vars_[cp(a).time_var].value < vars_[cp(b).time_var].value;
     });
+    replace_channel_list(c, std::move(resorted));
     rebuild_ordering(c);
     reexpand_templates_for(c);
 }
@@ -136,16 +293,17 @@ std::vector<CpId> Model::set_cps(ChannelId c, std::span<const double> times, std
     }
     // Drop the old CPs.
     for (CpId id : channels_[c].cps) {
-        ControlPoint& p = cps_[static_cast<size_t>(id)];
+        const ControlPoint& p = cps_[static_cast<size_t>(id)];
         for (VarId v : {p.time_var, p.value_var}) {
             const ConstraintList cs = var_constraints_[v];
             for (ConstraintId k : cs) remove_constraint(k);
-            vars_[v].alive = false;
+            free_var(v);
         }
-        p.channel = -1;
+        detach_cp(id);
     }
     drop_broken_fixed_tuples();
-    channels_[c].cps.clear();
+    drop_dead_template_tuples(c);
+    replace_channel_list(c, {});
     std::vector<CpId> ids;
     ids.reserve(times.size());
     for (size_t i = 0; i < times.size(); ++i) {
@@ -185,16 +343,15 @@ CpId Model::insert_cp(ChannelId c, double time, double value) {
     VarId vv = new_var(VarKind::Value, id, value);
     cps_.back().time_var = tv;
     cps_.back().value_var = vv;
-    list.insert(list.begin() + index, id);
+    insert_in_channel(c, index, id);
     // Ordering: P-Q becomes P-R and R-Q (Figure 5).
-    auto& ord = ordering_[c];
     if (index > 0 && index < static_cast<int32_t>(list.size()) - 1) {
-        remove_constraint(ord[static_cast<size_t>(index - 1)]);
-        ord.erase(ord.begin() + (index - 1));
+        remove_constraint(ordering_[c][static_cast<size_t>(index - 1)]);
+        erase_ordering(c, index - 1);
     }
     if (index > 0) add_ordering(c, index);
     if (index < static_cast<int32_t>(list.size()) - 1) add_ordering(c, index + 1);
-    reexpand_templates_for(c);
+    reexpand_next_to(c, id, -1, index);
     mark_changed(c);
     return id;
 }
@@ -238,31 +395,32 @@ void Model::remove_cp(CpId id) {
 }
 
 void Model::remove_cp_one(CpId id) {
-    ControlPoint& p = cps_[static_cast<size_t>(id)];
+    const ControlPoint& p = cps_[static_cast<size_t>(id)];
     const ChannelId c = p.channel;
     const int32_t index = index_in_channel(id);
-    auto& list = channels_[c].cps;
-    auto& ord = ordering_[c];
+    const auto& list = channels_[c].cps;
     // Ordering: P-R and R-Q become P-Q.
     if (index < static_cast<int32_t>(list.size()) - 1) {
-        remove_constraint(ord[static_cast<size_t>(index)]);
-        ord.erase(ord.begin() + index);
+        remove_constraint(ordering_[c][static_cast<size_t>(index)]);
+        erase_ordering(c, index);
     }
     if (index > 0) {
-        remove_constraint(ord[static_cast<size_t>(index - 1)]);
-        ord.erase(ord.begin() + (index - 1));
+        remove_constraint(ordering_[c][static_cast<size_t>(index - 1)]);
+        erase_ordering(c, index - 1);
     }
-    list.erase(list.begin() + index);
+    erase_from_channel(c, index);
     if (index > 0 && index < static_cast<int32_t>(list.size())) add_ordering(c, index);
-    p.channel = -1;
-    reexpand_templates_for(c);
+    detach_cp(id);
+    reexpand_next_to(c, -1, id, index);
     // Whatever still refers to the CP (fixed tuples) goes with it.
+    bool had_constraints = false;
     for (VarId v : {p.time_var, p.value_var}) {
         const ConstraintList cs = var_constraints_[v];
+        had_constraints = had_constraints || !cs.empty();
         for (ConstraintId k : cs) remove_constraint(k);
-        vars_[v].alive = false;
+        free_var(v);
     }
-    drop_broken_fixed_tuples();
+    if (had_constraints) drop_broken_fixed_tuples();
     mark_changed(c);
 }
 
@@ -278,10 +436,32 @@ void Model::drop_broken_fixed_tuples() {
             for (ConstraintId k : it->second) dead = dead || !constraints_[k].alive;
             if (dead) {
                 for (ConstraintId k : it->second) remove_constraint(k);
-                it = map.erase(it);
+                it = erase_tuple(static_cast<RequirementId>(&r - requirements_.data()), 0, it);
             } else {
                 ++it;
             }
+        }
+    }
+}
+
+void Model::drop_dead_template_tuples(ChannelId c) {
+    // The templates' tuples on a channel's dropped CPs: their constraints died, and their ids
+    // are about to be reused by new constraints, which a later expansion would then remove.
+    for (size_t i = 0; i < requirements_.size(); ++i) {
+        const Template& t = requirements_[i].tmpl;
+        if (!requirement_alive_[i] || t.tuples == TupleKind::Fixed || !template_covers(t, c)) continue;
+        const size_t slot = t.tuples == TupleKind::Paired ? 0 : static_cast<size_t>(c) + 1;
+        if (requirements_[i].tuples.size() <= slot) continue;
+        auto& map = requirements_[i].tuples[slot];
+        for (auto it = map.begin(); it != map.end();) {
+            bool dead = false;
+            for (ConstraintId k : it->second) dead = dead || !constraints_[k].alive;
+            if (!dead) {
+                ++it;
+                continue;
+            }
+            for (ConstraintId k : it->second) remove_constraint(k);
+            it = erase_tuple(static_cast<RequirementId>(i), slot, it);
         }
     }
 }
@@ -296,12 +476,15 @@ void Model::add_ordering(ChannelId c, int32_t index) {
     k.allowed = {options_.min_gap > 0 ? options_.min_gap : options_.time_step, kInf};
     k.requirement = kBuiltinOrdering;
     ConstraintId id = add_constraint(k);
-    auto& ord = ordering_[c];
-    ord.insert(ord.begin() + (index - 1), id);
+    insert_ordering(c, index - 1, id);
 }
 
 void Model::rebuild_ordering(ChannelId c) {
     for (ConstraintId k : ordering_[c]) remove_constraint(k);
+    if (logs_channel(c)) {
+        auto old = std::make_shared<std::vector<ConstraintId>>(std::move(ordering_[c]));
+        on_undo([c, old](Model& m) { m.ordering_[c] = std::move(*old); });
+    }
     ordering_[c].clear();
     const auto n = static_cast<int32_t>(channels_[c].cps.size());
     for (int32_t i = 1; i < n; ++i) add_ordering(c, i);
@@ -310,6 +493,7 @@ void Model::rebuild_ordering(ChannelId c) {
 // ---- constraints ---------------------------------------------------------------------------
 
 ConstraintId Model::add_constraint(const Constraint& c) {
+    fail_if_injected();
     if (c.arity < 1 || c.arity > 4) fail(MIEN_ERROR_INVALID_ARGUMENT, "a constraint has 1 to 4 variables");
     for (int i = 0; i < c.arity; ++i)
         if (c.vars[i] >= vars_.size() || !vars_[c.vars[i]].alive)
@@ -334,6 +518,12 @@ ConstraintId Model::add_constraint(const Constraint& c) {
     if (!free_constraint_ids_.empty()) {
         id = free_constraint_ids_.back();
         free_constraint_ids_.pop_back();
+        if (changing())
+            on_undo([id, old = constraints_[id], old_core = cores_[id]](Model& m) {
+                m.constraints_[id] = old;
+                m.cores_[id] = old_core;
+                m.free_constraint_ids_.push_back(id);
+            });
         constraints_[id] = c;
         cores_[id] = core;
     } else {
@@ -343,26 +533,42 @@ ConstraintId Model::add_constraint(const Constraint& c) {
     }
     constraints_[id].alive = true;
     for (int i = 0; i < c.arity; ++i) {
-        auto& list = var_constraints_[c.vars[i]];
-        if (!list.contains(id)) list.push_back(id);
+        const VarId v = c.vars[i];
+        auto& list = var_constraints_[v];
+        if (list.contains(id)) continue;
+        list.push_back(id);
+        if (logs_var(v)) on_undo([v](Model& m) { m.var_constraints_[v].pop_back(); });
     }
     ++alive_constraints_;
     journal_.added.push_back(id);
+    note_journal();
     return id;
 }
 
 void Model::remove_constraint(ConstraintId id) {
     if (id >= constraints_.size() || !constraints_[id].alive) return;
+    fail_if_injected();
     Constraint& c = constraints_[id];
     for (int i = 0; i < c.arity; ++i) {
-        var_constraints_[c.vars[i]].erase(id);
-        journal_.loosened.push_back(c.vars[i]);
+        const VarId v = c.vars[i];
+        const int32_t position = var_constraints_[v].erase(id);
+        if (position >= 0 && logs_var(v))
+            on_undo([v, id, position](Model& m) { m.var_constraints_[v].unerase(id, position); });
+        journal_.loosened.push_back(v);
     }
+    if (changing())
+        on_undo([id, expr = c.expr](Model& m) {
+            m.free_constraint_ids_.pop_back();
+            m.constraints_[id].alive = true;
+            m.constraints_[id].expr = expr;
+            m.cores_[id].flags |= ConstraintCore::kAlive;
+        });
     c.alive = false;
     cores_[id].flags &= static_cast<uint8_t>(~ConstraintCore::kAlive);
     c.expr.reset();
     free_constraint_ids_.push_back(id);
     --alive_constraints_;
+    note_journal();
 }
 
 // ---- requirements ----------------------------------------------------------------------------
@@ -418,13 +624,20 @@ RequirementId Model::add_requirement(RequirementInfo info, Template tmpl) {
 void Model::remove_requirement(RequirementId id) {
     if (!valid_requirement(id)) fail(MIEN_ERROR_NOT_FOUND, fmt::format("no requirement with id {}", id));
     retract(id);
+    if (logs_requirement(id)) on_undo([id](Model& m) { m.requirement_alive_[static_cast<size_t>(id)] = true; });
     requirement_alive_[static_cast<size_t>(id)] = false;
+}
+
+void Model::set_auto_align(bool on) {
+    if (changing()) on_undo([old = auto_align_](Model& m) { m.auto_align_ = old; });
+    auto_align_ = on;
 }
 
 void Model::set_posed(RequirementId id, bool posed) {
     if (!valid_requirement(id)) fail(MIEN_ERROR_NOT_FOUND, fmt::format("no requirement with id {}", id));
     Requirement& r = requirements_[static_cast<size_t>(id)];
     if (r.posed == posed) return;
+    if (logs_requirement(id)) on_undo([id, old = r.posed](Model& m) { m.requirements_[static_cast<size_t>(id)].posed = old; });
     r.posed = posed;
     if (posed) expand(id);
     else retract(id);
@@ -435,6 +648,10 @@ void Model::retract(RequirementId id) {
     for (auto& map : r.tuples)
         for (auto& [key, list] : map)
             for (ConstraintId k : list) remove_constraint(k);
+    if (logs_requirement(id)) {
+        auto old = std::make_shared<std::vector<Requirement::TupleMap>>(std::move(r.tuples));
+        on_undo([id, old](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples = std::move(*old); });
+    }
     r.tuples.clear();
 }
 
@@ -566,7 +783,11 @@ void Model::sync_tuples(RequirementId id, std::vector<std::vector<CpId>> tuples,
     const size_t slot = restrict_to_channel ? static_cast<size_t>(channel) + 1 : 0;
     {
         Requirement& r = requirements_[static_cast<size_t>(id)];
-        if (r.tuples.size() <= slot) r.tuples.resize(slot + 1);
+        if (r.tuples.size() <= slot) {
+            if (logs_requirement(id))
+                on_undo([id, size = r.tuples.size()](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples.resize(size); });
+            r.tuples.resize(slot + 1);
+        }
     }
     auto& map = requirements_[static_cast<size_t>(id)].tuples[slot];
     // Remove tuples no longer generated, and any whose constraints died with a CP.
@@ -580,19 +801,100 @@ void Model::sync_tuples(RequirementId id, std::vector<std::vector<CpId>> tuples,
         for (ConstraintId k : it->second) stale = stale || !constraints_[k].alive;
         if (!wanted.count(it->first) || stale) {
             for (ConstraintId k : it->second) remove_constraint(k);
-            it = map.erase(it);
+            it = erase_tuple(id, slot, it);
         } else {
             ++it;
         }
     }
-    const auto& patterns = requirements_[static_cast<size_t>(id)].tmpl.patterns;
-    if (map.empty()) map.reserve(tuples.size());
-    for (auto& tuple : tuples) {
-        if (map.count(tuple)) continue;
-        std::vector<ConstraintId> made;
-        made.reserve(patterns.size());
-        for (const auto& p : patterns) made.push_back(instantiate(p, tuple, id));
-        map.emplace(std::move(tuple), std::move(made));
+    if (map.empty()) {
+        map.reserve(tuples.size());
+        // One inverse for the whole refill: when it runs, the map holds exactly what this adds.
+        if (logs_requirement(id))
+            on_undo([id, slot](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples[slot].clear(); });
+        const auto& patterns = requirements_[static_cast<size_t>(id)].tmpl.patterns;
+        for (auto& tuple : tuples) {
+            std::vector<ConstraintId> made;
+            made.reserve(patterns.size());
+            for (const auto& p : patterns) made.push_back(instantiate(p, tuple, id));
+            map.emplace(std::move(tuple), std::move(made));
+        }
+        return;
+    }
+    for (auto& tuple : tuples)
+        if (!map.count(tuple)) add_tuple(id, slot, std::move(tuple));
+}
+
+void Model::add_tuple(RequirementId id, size_t slot, std::vector<CpId> tuple) {
+    Requirement& r = requirements_[static_cast<size_t>(id)];
+    if (r.tuples.size() <= slot) {
+        if (logs_requirement(id))
+            on_undo([id, size = r.tuples.size()](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples.resize(size); });
+        r.tuples.resize(slot + 1);
+    }
+    std::vector<ConstraintId> made;
+    made.reserve(r.tmpl.patterns.size());
+    for (const auto& p : requirements_[static_cast<size_t>(id)].tmpl.patterns) made.push_back(instantiate(p, tuple, id));
+    auto& map = requirements_[static_cast<size_t>(id)].tuples[slot];
+    if (logs_requirement(id))
+        on_undo([id, slot, tuple](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples[slot].erase(tuple); });
+    map.emplace(std::move(tuple), std::move(made));
+}
+
+void Model::remove_tuple(RequirementId id, size_t slot, const std::vector<CpId>& tuple) {
+    Requirement& r = requirements_[static_cast<size_t>(id)];
+    if (r.tuples.size() <= slot) return;
+    auto it = r.tuples[slot].find(tuple);
+    if (it == r.tuples[slot].end()) return;
+    for (ConstraintId k : it->second) remove_constraint(k);
+    erase_tuple(id, slot, it);
+}
+
+Requirement::TupleMap::iterator Model::erase_tuple(RequirementId id, size_t slot, Requirement::TupleMap::iterator it) {
+    auto& map = requirements_[static_cast<size_t>(id)].tuples[slot];
+    if (!logs_requirement(id)) return map.erase(it);
+    auto next = std::next(it);
+    auto node = std::make_shared<Requirement::TupleMap::node_type>(map.extract(it));
+    on_undo([id, slot, node](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples[slot].insert(std::move(*node)); });
+    return next;
+}
+
+bool Model::expands_locally(const Template& t) const {
+    return (t.tuples == TupleKind::EachCp || t.tuples == TupleKind::Consecutive) && t.time_range.lo == -kInf &&
+           t.time_range.hi == kInf;
+}
+
+void Model::reexpand_next_to(ChannelId c, CpId inserted, CpId removed, int32_t index) {
+    // The neighbours of the key that came or went, in the channel as it is now.
+    const auto& list = channels_[c].cps;
+    const int32_t after_index = inserted >= 0 ? index + 1 : index;
+    const CpId before = index > 0 ? list[static_cast<size_t>(index - 1)] : -1;
+    const CpId after = after_index < static_cast<int32_t>(list.size()) ? list[static_cast<size_t>(after_index)] : -1;
+    const CpId key = inserted >= 0 ? inserted : removed;
+    for (size_t i = 0; i < requirements_.size(); ++i) {
+        if (!requirement_alive_[i] || !requirements_[i].posed) continue;
+        const Template& t = requirements_[i].tmpl;
+        if (t.tuples == TupleKind::Fixed || !template_covers(t, c)) continue;
+        const auto id = static_cast<RequirementId>(i);
+        if (!expands_locally(t)) {
+            expand_channel(id, t.tuples == TupleKind::Paired ? -1 : c);
+            continue;
+        }
+        const size_t slot = static_cast<size_t>(c) + 1;
+        if (t.tuples == TupleKind::EachCp) {
+            if (inserted >= 0) add_tuple(id, slot, {key});
+            else remove_tuple(id, slot, {key});
+            continue;
+        }
+        // Consecutive: P-Q becomes P-R and R-Q, or back.
+        if (inserted >= 0) {
+            if (before >= 0 && after >= 0) remove_tuple(id, slot, {before, after});
+            if (before >= 0) add_tuple(id, slot, {before, key});
+            if (after >= 0) add_tuple(id, slot, {key, after});
+        } else {
+            if (before >= 0) remove_tuple(id, slot, {before, key});
+            if (after >= 0) remove_tuple(id, slot, {key, after});
+            if (before >= 0 && after >= 0) add_tuple(id, slot, {before, after});
+        }
     }
 }
 

@@ -14,6 +14,7 @@
 #include "core/constraint_list.hpp"
 #include "core/interval.hpp"
 #include "core/requirement.hpp"
+#include "core/undo_log.hpp"
 
 namespace mien {
 
@@ -74,6 +75,21 @@ public:
     const Grid& grid(VarKind kind) const { return kind == VarKind::Time ? time_grid_ : value_grid_; }
     const Grid& grid_of(VarId v) const { return grid(vars_[v].kind); }
 
+    // ---- changes that can be taken back ----
+    // Everything done to the model after begin_change() is either kept (keep_change()) or taken
+    // back exactly (roll_back_change(): the model is then as it was at begin_change(), up to
+    // the order of hash-map iteration). The cost is what the change touched, never the model's
+    // size. Changes nest; each begin_change() is closed by one of the other two. Copy a model
+    // only outside a change.
+    void begin_change();
+    void keep_change();
+    void roll_back_change();
+    bool changing() const { return !checkpoints_.empty(); }
+    // For tests of rollback: the n-th elementary change from now on (a variable or constraint
+    // added, a constraint removed, a value assigned) throws Error(MIEN_ERROR_INTERNAL), as
+    // running out of memory there would (0: never).
+    void inject_failure_after(int64_t n) { failure_countdown_ = n; }
+
     // ---- channels and CPs ----
     ChannelId add_channel(const std::string& name, double vmin, double vmax, double neutral);
     int32_t channel_count() const { return static_cast<int32_t>(channels_.size()); }
@@ -95,6 +111,7 @@ public:
     double cp_value(CpId id) const { return vars_[cp(id).value_var].exact; }
     // Index of a CP within its channel (binary search by time).
     int32_t index_in_channel(CpId id) const;
+    // Ids of removed CPs keep their slot (CpIds are never reused); their variables are.
     // CPs of a channel whose time lies in [t0, t1]: [first, last) indices.
     std::pair<int32_t, int32_t> cps_in_time_range(ChannelId c, double t0, double t1) const;
 
@@ -129,7 +146,7 @@ public:
     std::vector<ConstraintId> constraints_of_requirement(RequirementId id) const;
 
     // Whether Paired templates with align=true may insert CPs (off when checking a take).
-    void set_auto_align(bool on) { auto_align_ = on; }
+    void set_auto_align(bool on);
     bool auto_align() const { return auto_align_; }
 
     // Channels whose CPs changed since the last clear (for the add-on to re-read).
@@ -141,16 +158,70 @@ public:
     double grid_value(VarId v) const { return grid_of(v).value(vars_[v].value); }
 
     // What changed in the constraint graph since Feasibility last looked: constraints added,
-    // and variables of constraints removed (whose intervals may widen).
+    // and variables of constraints removed or reused (whose intervals may widen). When it
+    // would hold more entries than the model has variables and constraints, replaying it would
+    // cost more than propagating from scratch: it is emptied and marked overflowed instead, so
+    // it never grows without bound when nobody reads it.
     struct Journal {
         std::vector<ConstraintId> added;
         std::vector<VarId> loosened;
-        void clear() { added.clear(); loosened.clear(); }
+        bool overflowed = false;
+        uint64_t generation = 0;  // counts the times it was emptied
+        void clear() {
+            added.clear();
+            loosened.clear();
+            overflowed = false;
+            ++generation;
+        }
     };
     Journal& journal() const { return journal_; }
 
 private:
+    // Where a change began: the log's length, the sizes of everything the model appends to
+    // (appended elements are dropped as a whole on rollback, so changes to them need no log),
+    // and the few scalars.
+    struct Checkpoint {
+        size_t log = 0;
+        size_t channels = 0, cps = 0, vars = 0, constraints = 0, requirements = 0;
+        size_t alive_constraints = 0;
+        bool auto_align = true, expanding = false;
+        std::vector<ChannelId> changed_channels;
+        size_t journal_added = 0, journal_loosened = 0;
+        uint64_t journal_generation = 0;
+    };
+    // Whether a modification of an element that existed at the innermost begin_change() must
+    // be logged (elements appended since are dropped whole).
+    bool logs_var(VarId v) const { return changing() && v < checkpoints_.back().vars; }
+    bool logs_channel(ChannelId c) const {
+        return changing() && static_cast<size_t>(c) < checkpoints_.back().channels;
+    }
+    bool logs_constraint(ConstraintId k) const { return changing() && k < checkpoints_.back().constraints; }
+    bool logs_requirement(RequirementId r) const {
+        return changing() && static_cast<size_t>(r) < checkpoints_.back().requirements;
+    }
+    bool logs_cp(CpId id) const { return changing() && static_cast<size_t>(id) < checkpoints_.back().cps; }
+    void on_undo(UndoLog::Inverse inverse) { undo_.record(std::move(inverse)); }
+
     VarId new_var(VarKind kind, CpId cp, double exact);
+    void free_var(VarId v);
+    void detach_cp(CpId id);  // the CP leaves its channel (its id stays taken)
+    void insert_in_channel(ChannelId c, int32_t index, CpId id);
+    void erase_from_channel(ChannelId c, int32_t index);
+    void replace_channel_list(ChannelId c, std::vector<CpId> list);
+    void insert_ordering(ChannelId c, int32_t position, ConstraintId id);
+    void erase_ordering(ChannelId c, int32_t position);
+    void note_journal();  // empties an overgrown journal
+    void fail_if_injected();
+    // A tuple of a requirement's map `slot` gains or loses its constraints.
+    void add_tuple(RequirementId id, size_t slot, std::vector<CpId> tuple);
+    void remove_tuple(RequirementId id, size_t slot, const std::vector<CpId>& tuple);
+    Requirement::TupleMap::iterator erase_tuple(RequirementId id, size_t slot, Requirement::TupleMap::iterator it);
+    // Templates after one CP was inserted at `index` of channel c, or removed from there
+    // (the other id is -1): only the tuples next to it change, for templates whose tuples are
+    // single CPs or neighbours over the whole take; the others are expanded again on the
+    // channel.
+    void reexpand_next_to(ChannelId c, CpId inserted, CpId removed, int32_t index);
+    bool expands_locally(const Template& t) const;
     void remove_cp_one(CpId id);
     void add_ordering(ChannelId c, int32_t index);  // ordering constraint between index-1 and index
     void rebuild_ordering(ChannelId c);
@@ -160,6 +231,7 @@ private:
     void reexpand_templates_for(ChannelId c);
     bool template_covers(const Template& t, ChannelId c) const;
     void drop_broken_fixed_tuples();
+    void drop_dead_template_tuples(ChannelId c);
     void sync_tuples(RequirementId id, std::vector<std::vector<CpId>> tuples, bool restrict_to_channel,
                      ChannelId channel);
     ConstraintId instantiate(const ConstraintPattern& p, const std::vector<CpId>& tuple, RequirementId req);
@@ -182,7 +254,11 @@ private:
     bool auto_align_ = true;
     bool expanding_ = false;
     std::vector<ChannelId> changed_channels_;
+    std::vector<VarId> free_var_ids_;  // variables of removed CPs, for new CPs to reuse
     mutable Journal journal_;
+    UndoLog undo_;
+    std::vector<Checkpoint> checkpoints_;
+    int64_t failure_countdown_ = 0;
 };
 
 }  // namespace mien

@@ -1,0 +1,207 @@
+// What the edits around a drag cost on a long take, through the C ABI alone (so the same
+// file builds against any version of the library, for before/after series): loading a take,
+// inserting and removing a key, adding and removing a local constraint, withdrawing and posing
+// a requirement set on one channel, and many such cycles in a row. 52 ARKit channels of N keys
+// each, three frames apart, with a range on every key and a speed limit between neighbours.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cmath>
+#include <malloc.h>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "mien/mien.h"
+
+namespace {
+
+const char* kRequirements = R"(set = "physical"
+source = "physical"
+
+[[requirement]]
+name = "range"
+scope = "general"
+constraint = "v in [0, 0.95]"
+
+[[requirement]]
+name = "speed"
+scope = "general"
+constraint = "(v1 - v0) / (t1 - t0) in [-15/s, 15/s]"
+)";
+
+const char* kJawSet = R"(set = "jaw"
+source = "storyboard"
+
+[[requirement]]
+name = "jaw-limit"
+scope = "channel"
+channel = "ch17"
+constraint = "v <= 0.9"
+)";
+
+void expect_ok(mien_status s, benchmark::State* state, const char* what) {
+    if (s != MIEN_OK && state) state->SkipWithError((std::string(what) + ": " + mien_last_error()).c_str());
+}
+
+size_t heap_in_use() { return mallinfo2().uordblks; }
+
+struct Take {
+    mien_model* m = nullptr;
+    int n = 0;
+    std::vector<std::vector<mien_cp_id>> ids;
+    ~Take() { mien_model_destroy(m); }
+};
+
+std::vector<double> channel_values(int c, int n) {
+    std::vector<double> v(static_cast<size_t>(n));
+    for (int j = 0; j < n; ++j) v[static_cast<size_t>(j)] = 0.45 + 0.4 * std::sin(0.37 * c + 0.05 * j);
+    return v;
+}
+
+// The take: channels first, requirements, then every channel's keys (as the add-on starts).
+std::unique_ptr<Take> make_take(int n, benchmark::State* state) {
+    auto take = std::make_unique<Take>();
+    take->n = n;
+    mien_model_options o;
+    mien_model_options_default(&o);
+    o.time_min = -10;
+    o.time_max = 3.0 * n + 10;
+    expect_ok(mien_model_create(&o, &take->m), state, "create");
+    for (int c = 0; c < 52; ++c) {
+        mien_channel_id id = -1;
+        const std::string name = "ch" + std::to_string(c);
+        expect_ok(mien_channel_add(take->m, name.c_str(), 0, 1, 0, &id), state, "channel");
+    }
+    expect_ok(mien_requirements_load_string(take->m, kRequirements, "physical.toml"), state, "requirements");
+    std::vector<double> t(static_cast<size_t>(n));
+    for (int j = 0; j < n; ++j) t[static_cast<size_t>(j)] = 3.0 * j;
+    take->ids.resize(52);
+    for (int c = 0; c < 52; ++c) {
+        const std::vector<double> v = channel_values(c, n);
+        take->ids[static_cast<size_t>(c)].resize(static_cast<size_t>(n));
+        expect_ok(mien_channel_set_cps(take->m, c, t.data(), v.data(), n, take->ids[static_cast<size_t>(c)].data()),
+                  state, "set_cps");
+    }
+    return take;
+}
+
+Take& cached_take(int n) {
+    static std::map<int, std::unique_ptr<Take>> cache;
+    auto& slot = cache[n];
+    if (!slot) slot = make_take(n, nullptr);
+    return *slot;
+}
+
+void BM_LoadTake(benchmark::State& state) {
+    const int n = static_cast<int>(state.range(0));
+    double bytes = 0;
+    for (auto _ : state) {
+        const size_t before = heap_in_use();
+        auto take = make_take(n, &state);
+        bytes = static_cast<double>(heap_in_use() - before);
+        benchmark::DoNotOptimize(take->m);
+        state.PauseTiming();
+        take.reset();
+        state.ResumeTiming();
+    }
+    state.counters["cps"] = 52.0 * n;
+    state.counters["bytes_per_cp"] = bytes / (52.0 * n);
+}
+
+const mien_blocking_policy kLocal{MIEN_BLOCK_LOCAL, 24.0};
+
+// One key inserted between two in the middle of a channel, then removed again.
+void BM_InsertRemove(benchmark::State& state) {
+    Take& take = cached_take(static_cast<int>(state.range(0)));
+    const double frame = 3.0 * (take.n / 2) + 1;
+    for (auto _ : state) {
+        mien_cp_id id = -1;
+        expect_ok(mien_cp_insert(take.m, 20, frame, 0.45 + 0.4 * std::sin(0.37 * 20 + 0.05 * (take.n / 2)), &kLocal, &id),
+                  &state, "insert");
+        expect_ok(mien_cp_remove(take.m, id, &kLocal), &state, "remove");
+    }
+    state.counters["ops_per_iteration"] = 2;
+}
+
+// A local value range on one key, added (the animation is repaired) and removed.
+void BM_LocalAddRemove(benchmark::State& state) {
+    Take& take = cached_take(static_cast<int>(state.range(0)));
+    const mien_cp_id cp = take.ids[30][static_cast<size_t>(take.n / 2)];
+    for (auto _ : state) {
+        mien_requirement_id id = -1;
+        expect_ok(mien_local_add(take.m, "hold", MIEN_LOCAL_VALUE_RANGE, &cp, 1, 0, 1, &kLocal, &id), &state, "local");
+        expect_ok(mien_requirement_remove(take.m, id), &state, "remove requirement");
+    }
+    state.counters["ops_per_iteration"] = 2;
+}
+
+// A set of one requirement on one channel, withdrawn and posed again.
+void BM_WithdrawPose(benchmark::State& state) {
+    Take& take = cached_take(static_cast<int>(state.range(0)));
+    static std::map<mien_model*, bool> loaded;
+    if (!loaded[take.m]) {
+        expect_ok(mien_requirements_load_string(take.m, kJawSet, "jaw.toml"), &state, "jaw set");
+        loaded[take.m] = true;
+    }
+    for (auto _ : state) {
+        expect_ok(mien_set_posed(take.m, "jaw", 0), &state, "withdraw");
+        expect_ok(mien_set_posed(take.m, "jaw", 1), &state, "pose");
+    }
+    state.counters["ops_per_iteration"] = 2;
+}
+
+// 10,000 random cycles (insert, remove, a one-key change, a local constraint added and
+// removed), on a fresh take: the time per cycle of the last thousand against the first, and
+// the heap in use at the end against the start.
+void BM_ManyCycles(benchmark::State& state) {
+    const int n = static_cast<int>(state.range(0));
+    for (auto _ : state) {
+        state.PauseTiming();
+        auto take = make_take(n, &state);
+        std::mt19937_64 rng(1);
+        const size_t heap_start = heap_in_use();
+        std::vector<double> thousand;
+        auto clock_start = std::chrono::steady_clock::now();
+        state.ResumeTiming();
+        for (int cycle = 1; cycle <= 10000; ++cycle) {
+            const int c = static_cast<int>(rng() % 52);
+            const int j = 1 + static_cast<int>(rng() % static_cast<uint64_t>(n - 2));
+            const double value = 0.45 + 0.4 * std::sin(0.37 * c + 0.05 * j);
+            mien_cp_id id = -1;
+            if (mien_cp_insert(take->m, c, 3.0 * j + 1, value, &kLocal, &id) == MIEN_OK)
+                mien_cp_remove(take->m, id, &kLocal);
+            const mien_cp_id cp = take->ids[static_cast<size_t>(c)][static_cast<size_t>(j)];
+            const double nan = std::nan(""), moved = value + 0.01 * ((cycle % 3) - 1);
+            mien_change(take->m, &cp, &nan, &moved, 1, &kLocal);
+            mien_requirement_id local = -1;
+            if (mien_local_add(take->m, "hold", MIEN_LOCAL_VALUE_RANGE, &cp, 1, 0, 1, &kLocal, &local) == MIEN_OK)
+                mien_requirement_remove(take->m, local);
+            if (cycle % 1000 == 0) {
+                const auto now = std::chrono::steady_clock::now();
+                thousand.push_back(std::chrono::duration<double, std::milli>(now - clock_start).count());
+                clock_start = now;
+            }
+        }
+        state.PauseTiming();
+        state.counters["first_1000_ms"] = thousand.front();
+        state.counters["last_1000_ms"] = thousand.back();
+        state.counters["last_over_first"] = thousand.back() / thousand.front();
+        state.counters["heap_growth_pct"] =
+            100.0 * (static_cast<double>(heap_in_use()) - static_cast<double>(heap_start)) / static_cast<double>(heap_start);
+        take.reset();
+        state.ResumeTiming();
+    }
+}
+
+}  // namespace
+
+BENCHMARK(BM_LoadTake)->Arg(1000)->Arg(2000)->Arg(4000)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_InsertRemove)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_LocalAddRemove)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_WithdrawPose)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ManyCycles)->Arg(1000)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+BENCHMARK_MAIN();
