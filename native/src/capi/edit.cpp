@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <span>
 
+#include "capi/arguments.hpp"
 #include "capi/handle.hpp"
 
 using namespace mien;
@@ -19,24 +20,6 @@ Model& model_of(mien_model* m) {
 Edit& edit_of(const mien_edit* e) {
     if (!e || !e->edit) fail(MIEN_ERROR_INVALID_ARGUMENT, "edit is NULL");
     return *e->edit;
-}
-
-BlockingPolicy policy_of(const mien_blocking_policy* p) {
-    BlockingPolicy policy;
-    if (p) {
-        policy.flags = p->flags;
-        policy.window = p->window;
-    }
-    if (policy.flags & ~0xFu) fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("unknown blocking flags 0x{:x}", policy.flags));
-    if (!(policy.window >= 0) || std::isinf(policy.window))
-        fail(MIEN_ERROR_INVALID_ARGUMENT, "the local window must be a finite number of frames, 0 or more");
-    return policy;
-}
-
-void check_capacity(int32_t capacity, size_t needed, const char* what) {
-    if (capacity < 0) fail(MIEN_ERROR_INVALID_ARGUMENT, "capacity is negative");
-    if (static_cast<size_t>(capacity) < needed)
-        fail(MIEN_ERROR_BUFFER_TOO_SMALL, fmt::format("{}: the arrays hold {} entries, {} are needed", what, capacity, needed));
 }
 
 std::vector<CpId> cp_list(const mien_cp_id* cps, int32_t n) {

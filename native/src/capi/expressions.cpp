@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "capi/arguments.hpp"
 #include "capi/handle.hpp"
 #include "requirements/loader.hpp"
 #include "requirements/state.hpp"
@@ -91,12 +92,7 @@ mien_status mien_expression_insert(mien_model* model, const char* expression, do
                                    int64_t* out_action) {
     if (!model || !expression) return guarded([] { fail(MIEN_ERROR_INVALID_ARGUMENT, "null argument"); return MIEN_OK; });
     return transactional(model, [&] {
-        BlockingPolicy p;
-        if (policy) {
-            MIEN_REQUIRE(std::isfinite(policy->window) && policy->window >= 0, "policy window must be finite and >= 0");
-            p.flags = policy->flags;
-            p.window = policy->window;
-        }
+        const BlockingPolicy p = policy_of(policy);
         MIEN_REQUIRE(choice == MIEN_CHOICE_DEFAULT || choice == MIEN_CHOICE_RANDOM,
                      "choice must be MIEN_CHOICE_DEFAULT or MIEN_CHOICE_RANDOM");
         model->model.clear_changed_channels();

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <span>
 
+#include "capi/arguments.hpp"
 #include "capi/handle.hpp"
 
 using namespace mien;
@@ -22,12 +23,6 @@ const Model& model_of(const mien_model* m) {
 void check_channel(const Model& m, mien_channel_id c) {
     if (!m.valid_channel(c))
         fail(MIEN_ERROR_NOT_FOUND, fmt::format("no channel with index {} (the model has {})", c, m.channel_count()));
-}
-
-void check_capacity(int32_t capacity, size_t needed, const char* what) {
-    if (capacity < 0) fail(MIEN_ERROR_INVALID_ARGUMENT, "capacity is negative");
-    if (static_cast<size_t>(capacity) < needed)
-        fail(MIEN_ERROR_BUFFER_TOO_SMALL, fmt::format("{}: the arrays hold {} entries, {} are needed", what, capacity, needed));
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "capi/arguments.hpp"
 #include "capi/handle.hpp"
 #include "requirements/loader.hpp"
 #include "requirements/state.hpp"
@@ -52,16 +53,6 @@ std::vector<std::string> set_names(const mien_model* m) {
     for (const LoadedText& t : m->requirements->texts)
         for (const ExpressionRule& r : t.rules) names.insert(r.info.set);
     return {names.begin(), names.end()};
-}
-
-BlockingPolicy policy_of(const mien_blocking_policy* p) {
-    BlockingPolicy out;
-    if (p) {
-        MIEN_REQUIRE(std::isfinite(p->window) && p->window >= 0, "policy window must be finite and >= 0");
-        out.flags = p->flags;
-        out.window = p->window;
-    }
-    return out;
 }
 
 }  // namespace

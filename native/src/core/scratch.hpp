@@ -13,22 +13,33 @@ template <typename T>
 class ScratchPool {
 public:
     static std::unique_ptr<T> acquire() {
-        auto& pool = free_list();
-        if (pool.empty()) return std::make_unique<T>();
-        std::unique_ptr<T> p = std::move(pool.back());
-        pool.pop_back();
+        Pool* pool = free_list();
+        if (!pool || pool->items.empty()) return std::make_unique<T>();
+        std::unique_ptr<T> p = std::move(pool->items.back());
+        pool->items.pop_back();
         return p;
     }
     static void release(std::unique_ptr<T> p) {
-        auto& pool = free_list();
-        if (p && pool.size() < kKept) pool.push_back(std::move(p));
+        Pool* pool = free_list();
+        if (p && pool && pool->items.size() < kKept) pool->items.push_back(std::move(p));
     }
 
 private:
     static constexpr size_t kKept = 8;
-    static std::vector<std::unique_ptr<T>>& free_list() {
-        thread_local std::vector<std::unique_ptr<T>> pool;
-        return pool;
+    struct Pool {
+        std::vector<std::unique_ptr<T>> items;
+        ~Pool() { gone() = true; }
+    };
+    // A model destroyed after its thread's pools (at process exit, from a static) frees its
+    // buffers itself. The flag is trivially destructible, so it can still be read then.
+    static bool& gone() {
+        thread_local bool flag = false;
+        return flag;
+    }
+    static Pool* free_list() {
+        if (gone()) return nullptr;
+        thread_local Pool pool;
+        return &pool;
     }
 };
 

@@ -1,0 +1,37 @@
+// Arguments of the C ABI converted and checked in one place each, so every entry point that
+// takes one accepts and refuses the same values with the same message.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <fmt/format.h>
+
+#include "core/error.hpp"
+#include "core/repair.hpp"
+#include "mien/mien.h"
+
+namespace mien {
+
+// A blocking policy: NULL is the default (local, 24 frames); unknown flags and a window that
+// is not a finite number of frames, 0 or more, are refused.
+inline BlockingPolicy policy_of(const mien_blocking_policy* p) {
+    BlockingPolicy policy;
+    if (p) {
+        policy.flags = p->flags;
+        policy.window = p->window;
+    }
+    constexpr uint32_t known = MIEN_BLOCK_LOCAL | MIEN_BLOCK_LEFT_TO_RIGHT | MIEN_BLOCK_KEEP_TIMING | MIEN_BLOCK_KEEP_VALUES;
+    if (policy.flags & ~known) fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("unknown blocking flags 0x{:x}", policy.flags));
+    if (!(policy.window >= 0) || std::isinf(policy.window))
+        fail(MIEN_ERROR_INVALID_ARGUMENT, "the local window must be a finite number of frames, 0 or more");
+    return policy;
+}
+
+// An output array of `capacity` entries must hold `needed`.
+inline void check_capacity(int32_t capacity, size_t needed, const char* what) {
+    if (capacity < 0) fail(MIEN_ERROR_INVALID_ARGUMENT, "capacity is negative");
+    if (static_cast<size_t>(capacity) < needed)
+        fail(MIEN_ERROR_BUFFER_TOO_SMALL, fmt::format("{}: the arrays hold {} entries, {} are needed", what, capacity, needed));
+}
+
+}  // namespace mien
