@@ -1,0 +1,48 @@
+// insertion_region (insertion_region.hpp).
+#include "core/insertion_region.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <unordered_set>
+
+#include "core/domain_store.hpp"
+#include "core/error.hpp"
+#include "core/propagator.hpp"
+#include "mien/mien.h"
+
+namespace mien {
+
+std::vector<std::pair<double, Interval>> insertion_region(Model& model, ChannelId channel, double t0, double t1) {
+    if (!model.valid_channel(channel)) fail(MIEN_ERROR_NOT_FOUND, fmt::format("no channel with index {}", channel));
+    if (!std::isfinite(t0) || !std::isfinite(t1) || t0 > t1)
+        fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("insertion range [{}, {}] is not a finite interval", t0, t1));
+    const Grid& tg = model.grid(VarKind::Time);
+    const int64_t first = tg.ceil_index(t0), last = tg.floor_index(t1);
+    if (last - first > 100000) fail(MIEN_ERROR_INVALID_ARGUMENT, "insertion range spans more than 100000 grid points");
+    std::vector<std::pair<double, Interval>> out;
+    const auto& cps = model.channel(channel).cps;
+    std::unordered_set<int64_t> occupied;
+    for (CpId id : cps) occupied.insert(model.var(model.cp(id).time_var).value);
+    const double neutral = model.channel(channel).neutral;
+    for (int64_t t = first; t <= last; ++t) {
+        if (occupied.count(t)) continue;
+        Model trial = model;  // templates expand on the trial CP as they would on a real one
+        const CpId first_new = trial.cp_id_limit();
+        const CpId id = trial.insert_cp(channel, tg.value(t), neutral);
+        // Every other CP is blocking; the new CP and any partners the insertion added (symmetry)
+        // keep their time and take any value the constraints allow.
+        DomainStore store(trial, DomainStore::Default::Current);
+        Propagator propagator(trial);
+        for (CpId q = first_new; q < trial.cp_id_limit(); ++q) {
+            if (!trial.valid_cp(q)) continue;
+            const VarId v = trial.cp(q).value_var;
+            store.init(v, trial.var(v).base_lo, trial.var(v).base_hi);
+            propagator.enqueue_var(v);
+            propagator.enqueue_var(trial.cp(q).time_var);
+        }
+        const bool ok = propagator.run(store) == kNoConstraint;
+        out.push_back({tg.value(t), ok ? store.interval(trial.cp(id).value_var) : Interval::empty_set()});
+    }
+    return out;
+}
+}  // namespace mien
