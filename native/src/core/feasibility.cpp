@@ -15,14 +15,12 @@ ConstraintId Feasibility::propagate_all() {
     failed_ = propagator_.run_all(store_);
     store_.set_trailing(true);
     computed_ = true;
-    last_reset_ = model_.var_count();
     return failed_;
 }
 
 ConstraintId Feasibility::refresh() {
     if (!computed_ || failed_ != kNoConstraint) return propagate_all();
     auto& journal = model_.journal();
-    last_reset_ = 0;
     if (!journal.loosened.empty()) {
         // Removing a constraint can only widen domains, and only in its connected part of the
         // constraint graph: reset that part to the variables' own domains and propagate it again.
@@ -35,7 +33,6 @@ ConstraintId Feasibility::refresh() {
             if (!model_.var(v).alive) continue;
             const Variable& var = model_.var(v);
             store_.init(v, var.base_lo, var.base_hi);
-            ++last_reset_;
             for (ConstraintId c : model_.constraints_of(v)) {
                 propagator_.enqueue(c);
                 const Constraint& k = model_.constraint(c);

@@ -1,7 +1,9 @@
 // The feasible interval of every variable under all posed constraints (Reduce_Domains(D, C, C)),
 // kept up to date incrementally: added constraints and CPs are propagated from where they
 // touch; removed or loosened ones reset and re-propagate only their connected part of the
-// constraint graph (the paper leaves this open in 4.1).
+// constraint graph (the paper leaves this open in 4.1). The C ABI keeps one per model for
+// mien_model_propagate and mien_channel_get_feasible; refresh() reads the model's journal,
+// which nothing else consumes.
 #pragma once
 
 #include <vector>
@@ -27,8 +29,6 @@ public:
     bool consistent() const { return failed_ == kNoConstraint; }
     ConstraintId failed() const { return failed_; }
     const PropagationStats& stats() const { return propagator_.stats(); }
-    // Number of variables reset by the last refresh (for tests of incrementality).
-    size_t last_reset_count() const { return last_reset_; }
 
 private:
     const Model& model_;
@@ -36,7 +36,6 @@ private:
     Propagator propagator_;
     ConstraintId failed_ = kNoConstraint;
     bool computed_ = false;
-    size_t last_reset_ = 0;
 };
 
 }  // namespace mien
