@@ -259,9 +259,9 @@ MIEN_API mien_status mien_insertion_region(mien_model* model, mien_channel_id ch
         if (out_n) *out_n = static_cast<int32_t>(region.size());
         check_capacity(capacity, region.size(), "mien_insertion_region");
         for (size_t i = 0; i < region.size(); ++i) {
-            if (times) times[i] = region[i].first;
-            if (value_min) value_min[i] = region[i].second.empty() ? 1.0 : region[i].second.lo;
-            if (value_max) value_max[i] = region[i].second.empty() ? 0.0 : region[i].second.hi;
+            if (times) times[i] = region[i].time;
+            if (value_min) value_min[i] = region[i].value.empty() ? 1.0 : region[i].value.lo;
+            if (value_max) value_max[i] = region[i].value.empty() ? 0.0 : region[i].value.hi;
         }
         return MIEN_OK;
     });

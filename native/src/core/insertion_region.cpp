@@ -1,48 +1,446 @@
-// insertion_region (insertion_region.hpp).
+// insertion_region (insertion_region.hpp): per time grid point, the constraints a real
+// insertion would give the new CPs, reduced on a small problem of their own.
 #include "core/insertion_region.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
-#include <unordered_set>
+#include <initializer_list>
+#include <optional>
+#include <span>
+#include <tuple>
 
-#include "core/domain_store.hpp"
 #include "core/error.hpp"
-#include "core/propagator.hpp"
 #include "mien/mien.h"
 
 namespace mien {
 
-std::vector<std::pair<double, Interval>> insertion_region(Model& model, ChannelId channel, double t0, double t1) {
+namespace {
+
+// A CP of a tuple: one of the model's, or one the insertion adds (index into the inserted).
+struct TupleCp {
+    CpId model_cp = -1;
+    int inserted = -1;
+};
+
+// A CP the insertion adds at time index t, and where it goes in its channel.
+struct InsertedCp {
+    ChannelId channel;
+    size_t position;  // in the channel's CP list: the CPs before it are earlier
+    CpId previous = -1, next = -1;
+};
+
+// Narrow [lo, hi] to [new_lo, new_hi]; false if nothing is left.
+bool narrow(int64_t& lo, int64_t& hi, int64_t new_lo, int64_t new_hi) {
+    lo = std::max(lo, new_lo);
+    hi = std::min(hi, new_hi);
+    return lo <= hi;
+}
+
+// The small problem at one time grid point: the new CPs' variables (times fixed at t, values
+// free in the channel's domain) and their neighbours' (fixed at their current grid values),
+// with the constraints the insertion would create over them. Bounds are grid indices.
+class LocalProblem {
+public:
+    explicit LocalProblem(const Model& model) : model_(model) {}
+
+    void clear() {
+        vars_.clear();
+        model_vars_.clear();
+        inserted_time_.clear();
+        inserted_value_.clear();
+        constraints_.clear();
+        generals_.clear();
+    }
+
+    // The inserted CP's variables: its time (point t) and value (its channel's domain).
+    void add_inserted(ChannelId channel, int64_t t) {
+        inserted_time_.push_back(add_var(VarKind::Time, t, t));
+        const Channel& ch = model_.channel(channel);
+        const Grid& vg = model_.grid(VarKind::Value);
+        inserted_value_.push_back(add_var(VarKind::Value, vg.ceil_index(ch.value_min), vg.floor_index(ch.value_max)));
+    }
+
+    // A pattern instantiated on a tuple, as Model::instantiate and Model::add_constraint do.
+    void add(const ConstraintPattern& p, std::span<const TupleCp> tuple, RequirementId requirement) {
+        Constraint c;
+        c.kind = p.kind;
+        c.arity = p.arity;
+        c.allowed = p.allowed;
+        c.expr = p.expr;
+        c.requirement = requirement;
+        for (int i = 0; i < p.arity; ++i) c.vars[i] = var_of(tuple[p.slots[i].cp], p.slots[i].kind);
+        add_constraint(std::move(c));
+    }
+
+    // The built-in ordering: later's time at least the gap after earlier's.
+    void add_ordering(TupleCp later, TupleCp earlier) {
+        const ModelOptions& o = model_.options();
+        Constraint c;
+        c.kind = ConstraintKind::Difference;
+        c.arity = 2;
+        c.vars[0] = var_of(later, VarKind::Time);
+        c.vars[1] = var_of(earlier, VarKind::Time);
+        c.allowed = {o.min_gap > 0 ? o.min_gap : o.time_step, kInf};
+        add_constraint(std::move(c));
+    }
+
+    struct Outcome {
+        Interval value;  // of the first inserted CP
+        bool exact;
+    };
+    Outcome reduce();
+
+private:
+    struct Var {
+        VarKind kind;
+        int64_t lo, hi;
+    };
+    struct LocalConstraint {
+        Constraint constraint;  // vars: indices into vars_
+        ConstraintCore core;
+    };
+
+    VarId add_var(VarKind kind, int64_t lo, int64_t hi) {
+        vars_.push_back({kind, lo, hi});
+        return static_cast<VarId>(vars_.size() - 1);
+    }
+    VarId var_of(TupleCp cp, VarKind kind) {
+        if (cp.inserted >= 0)
+            return kind == VarKind::Time ? inserted_time_[static_cast<size_t>(cp.inserted)]
+                                         : inserted_value_[static_cast<size_t>(cp.inserted)];
+        const ControlPoint& p = model_.cp(cp.model_cp);
+        const VarId v = kind == VarKind::Time ? p.time_var : p.value_var;
+        for (const auto& [model_var, local] : model_vars_)
+            if (model_var == v) return local;
+        const int64_t value = model_.var(v).value;  // blocking: at its current grid value
+        const VarId local = add_var(kind, value, value);
+        model_vars_.push_back({v, local});
+        return local;
+    }
+    void add_constraint(Constraint c) {
+        ConstraintCore core = ConstraintCore::of(c);
+        core.flags |= ConstraintCore::kAlive;
+        for (int i = 0; i < c.arity; ++i)
+            if (vars_[c.vars[i]].kind == VarKind::Time) core.time_slots |= static_cast<uint8_t>(1u << i);
+        const bool same_grid = c.arity == 2 && c.vars[0] != c.vars[1] && vars_[c.vars[0]].kind == vars_[c.vars[1]].kind;
+        if (c.kind == ConstraintKind::Range || (c.kind == ConstraintKind::Difference && same_grid)) {
+            const Grid& g = model_.grid(vars_[c.vars[0]].kind);
+            core.flags |= ConstraintCore::kOnGrid;
+            core.lo = static_cast<double>(g.ceil_index(c.allowed.lo));
+            core.hi = static_cast<double>(g.floor_index(c.allowed.hi));
+        }
+        (c.kind == ConstraintKind::General ? generals_ : constraints_).push_back({std::move(c), core});
+    }
+
+    // One reduction on `bounds`, as the propagator does it (on grid indices, or on values
+    // rounded inward to the grid). False if a domain became empty.
+    bool apply(const LocalConstraint& k, std::vector<Var>& bounds) const;
+
+    const Model& model_;
+    std::vector<Var> vars_;
+    std::vector<std::pair<VarId, VarId>> model_vars_;  // model variable -> local
+    std::vector<VarId> inserted_time_, inserted_value_;
+    std::vector<LocalConstraint> constraints_;  // the basic kinds
+    std::vector<LocalConstraint> generals_;     // expressions
+};
+
+bool LocalProblem::apply(const LocalConstraint& k, std::vector<Var>& bounds) const {
+    const ConstraintCore& c = k.core;
+    if (c.on_grid() && c.arity == 1) {
+        Var& x = bounds[c.vars[0]];
+        return narrow(x.lo, x.hi, static_cast<int64_t>(c.lo), static_cast<int64_t>(c.hi));
+    }
+    if (c.on_grid()) {
+        const auto a = static_cast<int64_t>(c.lo), b = static_cast<int64_t>(c.hi);
+        if (a > b) return false;
+        Var& x0 = bounds[c.vars[0]];
+        Var& x1 = bounds[c.vars[1]];
+        const int64_t lo0 = std::max(x0.lo, x1.lo + a), hi0 = std::min(x0.hi, x1.hi + b);
+        const int64_t lo1 = std::max(x1.lo, x0.lo - b), hi1 = std::min(x1.hi, x0.hi - a);
+        return narrow(x0.lo, x0.hi, lo0, hi0) && narrow(x1.lo, x1.hi, lo1, hi1);
+    }
+    Interval x[4];
+    for (int i = 0; i < c.arity; ++i) {
+        const Var& v = bounds[c.vars[i]];
+        const Grid& g = model_.grid(v.kind);
+        x[i] = {g.value(v.lo), g.value(v.hi)};
+    }
+    const double gap = model_.options().time_step;
+    Interval range;
+    const bool reduced = c.kind == ConstraintKind::General ? reduce_constraint(k.constraint, x, range, gap)
+                                                           : reduce_basic(c, x, nullptr, gap);
+    if (!reduced) return false;
+    for (int i = 0; i < c.arity; ++i) {
+        Var& v = bounds[c.vars[i]];
+        const Grid& g = model_.grid(v.kind);
+        if (!narrow(v.lo, v.hi, g.ceil_index(x[i].lo), g.floor_index(x[i].hi))) return false;
+    }
+    return true;
+}
+
+LocalProblem::Outcome LocalProblem::reduce() {
+    const Outcome none{Interval::empty_set(), true};  // empty is exact: propagation narrows no less
+    // Propagation applies each expression at least once, to a box inside this first one, and
+    // expressions are monotone: each one's result on the first box contains propagation's.
+    std::vector<Var> box = vars_;
+    for (const LocalConstraint& k : generals_) {
+        std::vector<Var> alone = vars_;
+        if (!apply(k, alone)) return none;
+        for (size_t i = 0; i < box.size(); ++i)
+            if (!narrow(box[i].lo, box[i].hi, alone[i].lo, alone[i].hi)) return none;
+    }
+    // The basic kinds to their greatest fixpoint inside that box, which contains propagation's
+    // result (a fixpoint of each of them).
+    bool converged = false;
+    for (int round = 0; round < kMaxInsertionRounds && !converged; ++round) {
+        const std::vector<Var> before = box;
+        for (const LocalConstraint& k : constraints_)
+            if (!apply(k, box)) return none;
+        converged = std::equal(box.begin(), box.end(), before.begin(),
+                               [](const Var& a, const Var& b) { return a.lo == b.lo && a.hi == b.hi; });
+    }
+    // A fixpoint of every reduction, expressions included, lies inside propagation's result.
+    bool exact = converged;
+    for (const LocalConstraint& k : generals_) {
+        if (!exact) break;
+        std::vector<Var> again = box;
+        exact = apply(k, again) && std::equal(again.begin(), again.end(), box.begin(), [](const Var& a, const Var& b) {
+                    return a.lo == b.lo && a.hi == b.hi;
+                });
+    }
+    const Var& v = box[inserted_value_.front()];
+    const Grid& vg = model_.grid(VarKind::Value);
+    return {{vg.value(v.lo), vg.value(v.hi)}, exact};
+}
+
+// The requirements an insertion into `channel` re-expands, and the partner channels it inserts
+// into; computed once per query.
+struct Plan {
+    struct Partner {
+        ChannelId channel;
+        Interval time_range;
+    };
+    std::vector<Partner> partners;
+    bool misaligned = false;              // an aligning pair whose channels differ in time now
+    std::vector<RequirementId> expanded;  // posed, not fixed, covering the channel or a partner
+};
+
+bool covers(const Template& t, ChannelId c) {
+    if (t.channels.empty()) return t.tuples != TupleKind::Paired;
+    return std::find(t.channels.begin(), t.channels.end(), c) != t.channels.end();
+}
+
+// The grid times of a channel's CPs whose (exact) time lies in the range.
+std::vector<int64_t> grid_times_in(const Model& m, ChannelId c, Interval range) {
+    const auto [first, last] = m.cps_in_time_range(c, range.lo, range.hi);
+    std::vector<int64_t> out;
+    out.reserve(static_cast<size_t>(last - first));
+    const auto& cps = m.channel(c).cps;
+    for (int32_t i = first; i < last; ++i) out.push_back(m.var(m.cp(cps[static_cast<size_t>(i)]).time_var).value);
+    return out;
+}
+
+Plan make_plan(const Model& m, ChannelId channel) {
+    Plan plan;
+    std::vector<ChannelId> touched{channel};
+    for (size_t i = 0; i < m.requirement_slots(); ++i) {
+        const auto id = static_cast<RequirementId>(i);
+        if (!m.requirement_alive(id)) continue;
+        const Requirement& r = m.requirement(id);
+        const Template& t = r.tmpl;
+        if (!r.posed || t.tuples != TupleKind::Paired || !t.align || !m.auto_align() || !covers(t, channel)) continue;
+        const ChannelId other = t.channels[0] == channel ? t.channels[1] : t.channels[0];
+        if (other == channel) continue;
+        if (grid_times_in(m, channel, t.time_range) != grid_times_in(m, other, t.time_range)) plan.misaligned = true;
+        plan.partners.push_back({other, t.time_range});
+        touched.push_back(other);
+    }
+    for (size_t i = 0; i < m.requirement_slots(); ++i) {
+        const auto id = static_cast<RequirementId>(i);
+        if (!m.requirement_alive(id) || !m.requirement(id).posed) continue;
+        const Template& t = m.requirement(id).tmpl;
+        if (t.tuples == TupleKind::Fixed) continue;  // fixed tuples do not follow insertions
+        if (std::any_of(touched.begin(), touched.end(), [&](ChannelId c) { return covers(t, c); }))
+            plan.expanded.push_back(id);
+    }
+    return plan;
+}
+
+// Where a CP at time index t goes in a channel's list (the first CP not before it).
+size_t position_of(const Model& m, ChannelId c, int64_t t) {
+    const auto& cps = m.channel(c).cps;
+    const auto it = std::lower_bound(cps.begin(), cps.end(), t,
+                                     [&](CpId a, int64_t time) { return m.var(m.cp(a).time_var).value < time; });
+    return static_cast<size_t>(it - cps.begin());
+}
+
+// Builds and reduces the small problem at each time grid point.
+class RegionBuilder {
+public:
+    RegionBuilder(const Model& model, ChannelId channel) : m_(model), channel_(channel), plan_(make_plan(model, channel)),
+                                                           problem_(model) {}
+
+    bool occupied(int64_t t) const {
+        const auto& cps = m_.channel(channel_).cps;
+        const size_t at = position_of(m_, channel_, t);
+        return at < cps.size() && m_.var(m_.cp(cps[at]).time_var).value == t;
+    }
+
+    InsertionPoint at(int64_t t) {
+        const double time = m_.grid(VarKind::Time).value(t);
+        if (plan_.misaligned) {
+            const Channel& ch = m_.channel(channel_);
+            const Grid& vg = m_.grid(VarKind::Value);
+            return {time, {vg.value(vg.ceil_index(ch.value_min)), vg.value(vg.floor_index(ch.value_max))}, false};
+        }
+        collect_inserted(t, time);
+        for (size_t i = 0; i < inserted_.size(); ++i) {
+            const InsertedCp& x = inserted_[i];
+            const TupleCp self{-1, static_cast<int>(i)};
+            if (x.previous >= 0) problem_.add_ordering(self, {x.previous, -1});
+            if (x.next >= 0) problem_.add_ordering({x.next, -1}, self);
+        }
+        for (RequirementId id : plan_.expanded) expand(id, time, t);
+        const LocalProblem::Outcome outcome = problem_.reduce();
+        return {time, outcome.value, outcome.exact};
+    }
+
+private:
+    void collect_inserted(int64_t t, double time) {
+        problem_.clear();
+        inserted_.clear();
+        add_inserted(channel_, t);
+        for (const Plan::Partner& p : plan_.partners) {
+            if (!p.time_range.contains(time)) continue;
+            if (inserted_index(p.channel) >= 0) continue;
+            add_inserted(p.channel, t);
+        }
+    }
+    void add_inserted(ChannelId c, int64_t t) {
+        const auto& cps = m_.channel(c).cps;
+        InsertedCp x{c, position_of(m_, c, t)};
+        if (x.position > 0) x.previous = cps[x.position - 1];
+        if (x.position < cps.size()) x.next = cps[x.position];
+        inserted_.push_back(x);
+        problem_.add_inserted(c, t);
+    }
+    int inserted_index(ChannelId c) const {
+        for (size_t i = 0; i < inserted_.size(); ++i)
+            if (inserted_[i].channel == c) return static_cast<int>(i);
+        return -1;
+    }
+    void add_patterns(RequirementId id, std::initializer_list<TupleCp> tuple) {
+        const std::span<const TupleCp> cps(tuple.begin(), tuple.size());
+        for (const ConstraintPattern& p : m_.requirement(id).tmpl.patterns) problem_.add(p, cps, id);
+    }
+
+    void expand(RequirementId id, double time, int64_t t) {
+        const Template& tmpl = m_.requirement(id).tmpl;
+        const Interval range = tmpl.time_range;
+        if (tmpl.tuples == TupleKind::Paired) {
+            expand_paired(id, time, t);
+            return;
+        }
+        for (size_t i = 0; i < inserted_.size(); ++i) {
+            const InsertedCp& x = inserted_[i];
+            if (!covers(tmpl, x.channel) || !range.contains(time)) continue;
+            const TupleCp self{-1, static_cast<int>(i)};
+            if (tmpl.tuples == TupleKind::EachCp) {
+                add_patterns(id, {self});
+                continue;
+            }
+            if (x.previous >= 0 && range.contains(m_.cp_time(x.previous))) add_patterns(id, {{x.previous, -1}, self});
+            if (x.next >= 0 && range.contains(m_.cp_time(x.next))) add_patterns(id, {self, {x.next, -1}});
+        }
+    }
+
+    // One side of a paired requirement after the insertion: its CPs in the time range.
+    struct Side {
+        ChannelId channel;
+        int32_t first, last;  // the model's CPs in range: [first, last) of the channel's list
+        int inserted = -1;    // the inserted CP of this channel, if it is in range
+        int32_t new_index = 0;  // its index among the CPs in range
+        int32_t count() const { return last - first + (inserted >= 0 ? 1 : 0); }
+    };
+    Side side_of(const Template& tmpl, ChannelId c, double time) const {
+        Side s{c, 0, 0};
+        std::tie(s.first, s.last) = m_.cps_in_time_range(c, tmpl.time_range.lo, tmpl.time_range.hi);
+        const int i = inserted_index(c);
+        if (i >= 0 && tmpl.time_range.contains(time)) {
+            s.inserted = i;
+            const auto position = static_cast<int32_t>(inserted_[static_cast<size_t>(i)].position);
+            s.new_index = std::clamp(position, s.first, s.last) - s.first;
+        }
+        return s;
+    }
+    // The k-th CP in range of a side.
+    TupleCp element(const Side& s, int32_t k) const {
+        const auto& cps = m_.channel(s.channel).cps;
+        if (s.inserted >= 0) {
+            if (k == s.new_index) return {-1, s.inserted};
+            if (k > s.new_index) --k;
+        }
+        return {cps[static_cast<size_t>(s.first + k)], -1};
+    }
+    // The CP in range of a side at time index t (the inserted one, or a model CP), if any.
+    std::optional<TupleCp> at_time(const Side& s, int64_t t) const {
+        if (s.inserted >= 0) return TupleCp{-1, s.inserted};
+        const auto& cps = m_.channel(s.channel).cps;
+        const size_t at = position_of(m_, s.channel, t);
+        if (at < static_cast<size_t>(s.first) || at >= static_cast<size_t>(s.last)) return std::nullopt;
+        if (m_.var(m_.cp(cps[at]).time_var).value != t) return std::nullopt;
+        return TupleCp{cps[at], -1};
+    }
+
+    // Model::expand_channel's pairing: by index when both sides have as many CPs in range, else
+    // the CPs that share a time. Only tuples with an inserted CP are new.
+    void expand_paired(RequirementId id, double time, int64_t t) {
+        const Template& tmpl = m_.requirement(id).tmpl;
+        const Side a = side_of(tmpl, tmpl.channels[0], time), b = side_of(tmpl, tmpl.channels[1], time);
+        if (a.inserted < 0 && b.inserted < 0) return;
+        if (a.count() == b.count()) {
+            if (a.inserted >= 0) add_patterns(id, {element(a, a.new_index), element(b, a.new_index)});
+            if (b.inserted >= 0 && !(a.inserted >= 0 && a.new_index == b.new_index))
+                add_patterns(id, {element(a, b.new_index), element(b, b.new_index)});
+            return;
+        }
+        if (a.inserted >= 0) {
+            if (const auto other = at_time(b, t)) add_patterns(id, {{-1, a.inserted}, *other});
+        }
+        if (b.inserted >= 0 && a.inserted < 0) {
+            if (const auto other = at_time(a, t)) add_patterns(id, {*other, {-1, b.inserted}});
+        }
+    }
+
+    const Model& m_;
+    ChannelId channel_;
+    Plan plan_;
+    LocalProblem problem_;
+    std::vector<InsertedCp> inserted_;
+};
+
+}  // namespace
+
+std::vector<InsertionPoint> insertion_region(const Model& model, ChannelId channel, double t0, double t1) {
     if (!model.valid_channel(channel)) fail(MIEN_ERROR_NOT_FOUND, fmt::format("no channel with index {}", channel));
     if (!std::isfinite(t0) || !std::isfinite(t1) || t0 > t1)
         fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("insertion range [{}, {}] is not a finite interval", t0, t1));
     const Grid& tg = model.grid(VarKind::Time);
     const int64_t first = tg.ceil_index(t0), last = tg.floor_index(t1);
     if (last - first > 100000) fail(MIEN_ERROR_INVALID_ARGUMENT, "insertion range spans more than 100000 grid points");
-    std::vector<std::pair<double, Interval>> out;
-    const auto& cps = model.channel(channel).cps;
-    std::unordered_set<int64_t> occupied;
-    for (CpId id : cps) occupied.insert(model.var(model.cp(id).time_var).value);
-    const double neutral = model.channel(channel).neutral;
+    const ModelOptions& o = model.options();
+    RegionBuilder builder(model, channel);
+    std::vector<InsertionPoint> out;
+    out.reserve(static_cast<size_t>(std::max<int64_t>(0, last - first + 1)));
     for (int64_t t = first; t <= last; ++t) {
-        if (occupied.count(t)) continue;
-        Model trial = model;  // templates expand on the trial CP as they would on a real one
-        const CpId first_new = trial.cp_id_limit();
-        const CpId id = trial.insert_cp(channel, tg.value(t), neutral);
-        // Every other CP is blocking; the new CP and any partners the insertion added (symmetry)
-        // keep their time and take any value the constraints allow.
-        DomainStore store(trial, DomainStore::Default::Current);
-        Propagator propagator(trial);
-        for (CpId q = first_new; q < trial.cp_id_limit(); ++q) {
-            if (!trial.valid_cp(q)) continue;
-            const VarId v = trial.cp(q).value_var;
-            store.init(v, trial.var(v).base_lo, trial.var(v).base_hi);
-            propagator.enqueue_var(v);
-            propagator.enqueue_var(trial.cp(q).time_var);
-        }
-        const bool ok = propagator.run(store) == kNoConstraint;
-        out.push_back({tg.value(t), ok ? store.interval(trial.cp(id).value_var) : Interval::empty_set()});
+        if (builder.occupied(t)) continue;
+        if (tg.value(t) < o.time_min || tg.value(t) > o.time_max)
+            fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("channel '{}': frame {} is outside the time domain",
+                                                          model.channel(channel).name, tg.value(t)));
+        out.push_back(builder.at(t));
     }
     return out;
 }
+
 }  // namespace mien

@@ -278,7 +278,8 @@ TEST(PaperFigure8, InsertionRegion) {
                  {-0.01, 0.01});
     auto region = insertion_region(m, c, 0, 1000);
     // Light grey: t in [200, 800], |v| <= 0.01 * min(t, 1000 - t).
-    for (const auto& [t, v] : region) {
+    for (const auto& [t, v, exact] : region) {
+        EXPECT_TRUE(exact) << "t=" << t;
         if (t < 200 || t > 800) {
             EXPECT_TRUE(v.empty()) << "t=" << t;
         } else {
@@ -291,7 +292,7 @@ TEST(PaperFigure8, InsertionRegion) {
     m.insert_cp(c, 400, 0);
     auto left = insertion_region(m, c, 1, 399);
     int feasible = 0;
-    for (const auto& [t, v] : left)
+    for (const auto& [t, v, exact] : left)
         if (!v.empty()) {
             ++feasible;
             EXPECT_DOUBLE_EQ(t, 200);
@@ -299,5 +300,5 @@ TEST(PaperFigure8, InsertionRegion) {
         }
     EXPECT_EQ(feasible, 1);
     auto right = insertion_region(m, c, 401, 999);
-    for (const auto& [t, v] : right) EXPECT_EQ(!v.empty(), t >= 600 && t <= 800) << "t=" << t;
+    for (const auto& [t, v, exact] : right) EXPECT_EQ(!v.empty(), t >= 600 && t <= 800) << "t=" << t;
 }
