@@ -1,5 +1,5 @@
-// Engine benchmarks (issue 2): full propagation from scratch, and one drag step under the
-// local policy, on 52 ARKit channels with N CPs each.
+// Engine benchmarks: full propagation from scratch, one drag step under the local policy, the
+// whole take solved, and the insertion region, on 52 ARKit channels with N CPs each.
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -9,6 +9,7 @@
 #include "core/feasibility.hpp"
 #include "core/repair.hpp"
 #include "mien/mien.h"
+#include "support/insertion_region_oracle.hpp"
 
 using namespace mien;
 using namespace mien::bench;
@@ -77,6 +78,31 @@ void BM_SolveBest(benchmark::State& state) {
     }
 }
 
+// The insertion region over the middle frames of mouthSmileLeft (of a symmetric pair: the
+// partner is inserted too), as the Graph Editor overlay asks for it: arguments n (CPs per
+// channel), engine (0: the brute force, a model copy per free frame; 1: the engine's) and
+// frames. The brute force takes seconds per frame at these sizes, so it runs over fewer frames;
+// compare per_point (a third of the frames have a CP and are skipped). Run with
+// --benchmark_enable_random_interleaving=true so that the two alternate in one series.
+void BM_InsertionRegion(benchmark::State& state) {
+    const int n = static_cast<int>(state.range(0));
+    const bool by_copies = state.range(1) == 0;
+    const auto frames = static_cast<double>(state.range(2));
+    const Model& m = take_of(n).model;
+    const ChannelId c = *m.find_channel("mouthSmileLeft");
+    const double t0 = 1.5 * n - frames / 2, t1 = t0 + frames - 1;
+    size_t points = 0;
+    for (auto _ : state) {
+        points = by_copies ? testing::insertion_region_by_copies(m, c, t0, t1).size() : insertion_region(m, c, t0, t1).size();
+        benchmark::DoNotOptimize(points);
+    }
+    state.counters["points"] = static_cast<double>(points);
+    state.counters["per_point"] = benchmark::Counter(static_cast<double>(points),
+                                                     benchmark::Counter::kIsIterationInvariantRate |
+                                                         benchmark::Counter::kInvert);
+    state.SetLabel(by_copies ? "model copy per frame" : "engine");
+}
+
 }  // namespace
 
 BENCHMARK(BM_BuildModel)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond)->Iterations(1);
@@ -85,5 +111,13 @@ BENCHMARK(BM_DragStep)
     ->Arg(100)->Arg(500)->Arg(1000)->Arg(2000)->Arg(4000)
     ->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 BENCHMARK(BM_SolveBest)->Arg(100)->Arg(200)->Arg(400)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+BENCHMARK(BM_InsertionRegion)
+    ->ArgNames({"n", "engine", "frames"})
+    ->Args({1000, 0, 300})->Args({1000, 1, 300})
+    ->Args({4000, 0, 30})->Args({4000, 1, 300})
+    ->Args({16000, 0, 30})->Args({16000, 1, 300})
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(3);
 
 BENCHMARK_MAIN();

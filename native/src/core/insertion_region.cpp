@@ -100,6 +100,7 @@ private:
         Constraint constraint;  // vars: indices into vars_
         ConstraintCore core;
     };
+    static bool same_bounds(const Var& a, const Var& b) { return a.lo == b.lo && a.hi == b.hi; }
 
     VarId add_var(VarKind kind, int64_t lo, int64_t hi) {
         vars_.push_back({kind, lo, hi});
@@ -143,6 +144,7 @@ private:
     std::vector<VarId> inserted_time_, inserted_value_;
     std::vector<LocalConstraint> constraints_;  // the basic kinds
     std::vector<LocalConstraint> generals_;     // expressions
+    std::vector<Var> box_, scratch_;            // reduce()'s, kept for their capacity
 };
 
 bool LocalProblem::apply(const LocalConstraint& k, std::vector<Var>& bounds) const {
@@ -183,9 +185,12 @@ LocalProblem::Outcome LocalProblem::reduce() {
     const Outcome none{Interval::empty_set(), true};  // empty is exact: propagation narrows no less
     // Propagation applies each expression at least once, to a box inside this first one, and
     // expressions are monotone: each one's result on the first box contains propagation's.
-    std::vector<Var> box = vars_;
+    std::vector<Var>& box = box_;
+    std::vector<Var>& scratch = scratch_;
+    box = vars_;
     for (const LocalConstraint& k : generals_) {
-        std::vector<Var> alone = vars_;
+        std::vector<Var>& alone = scratch;
+        alone = vars_;
         if (!apply(k, alone)) return none;
         for (size_t i = 0; i < box.size(); ++i)
             if (!narrow(box[i].lo, box[i].hi, alone[i].lo, alone[i].hi)) return none;
@@ -194,20 +199,17 @@ LocalProblem::Outcome LocalProblem::reduce() {
     // result (a fixpoint of each of them).
     bool converged = false;
     for (int round = 0; round < kMaxInsertionRounds && !converged; ++round) {
-        const std::vector<Var> before = box;
+        scratch = box;
         for (const LocalConstraint& k : constraints_)
             if (!apply(k, box)) return none;
-        converged = std::equal(box.begin(), box.end(), before.begin(),
-                               [](const Var& a, const Var& b) { return a.lo == b.lo && a.hi == b.hi; });
+        converged = std::equal(box.begin(), box.end(), scratch.begin(), same_bounds);
     }
     // A fixpoint of every reduction, expressions included, lies inside propagation's result.
     bool exact = converged;
     for (const LocalConstraint& k : generals_) {
         if (!exact) break;
-        std::vector<Var> again = box;
-        exact = apply(k, again) && std::equal(again.begin(), again.end(), box.begin(), [](const Var& a, const Var& b) {
-                    return a.lo == b.lo && a.hi == b.hi;
-                });
+        scratch = box;
+        exact = apply(k, scratch) && std::equal(scratch.begin(), scratch.end(), box.begin(), same_bounds);
     }
     const Var& v = box[inserted_value_.front()];
     const Grid& vg = model_.grid(VarKind::Value);
@@ -231,14 +233,18 @@ bool covers(const Template& t, ChannelId c) {
     return std::find(t.channels.begin(), t.channels.end(), c) != t.channels.end();
 }
 
-// The grid times of a channel's CPs whose (exact) time lies in the range.
-std::vector<int64_t> grid_times_in(const Model& m, ChannelId c, Interval range) {
-    const auto [first, last] = m.cps_in_time_range(c, range.lo, range.hi);
-    std::vector<int64_t> out;
-    out.reserve(static_cast<size_t>(last - first));
-    const auto& cps = m.channel(c).cps;
-    for (int32_t i = first; i < last; ++i) out.push_back(m.var(m.cp(cps[static_cast<size_t>(i)]).time_var).value);
-    return out;
+// Do two channels have CPs at the same grid times within a time range (exact times in it)?
+bool aligned(const Model& m, ChannelId a, ChannelId b, Interval range) {
+    const auto [first_a, last_a] = m.cps_in_time_range(a, range.lo, range.hi);
+    const auto [first_b, last_b] = m.cps_in_time_range(b, range.lo, range.hi);
+    if (last_a - first_a != last_b - first_b) return false;
+    const auto& cps_a = m.channel(a).cps;
+    const auto& cps_b = m.channel(b).cps;
+    for (int32_t i = 0; i < last_a - first_a; ++i)
+        if (m.var(m.cp(cps_a[static_cast<size_t>(first_a + i)]).time_var).value !=
+            m.var(m.cp(cps_b[static_cast<size_t>(first_b + i)]).time_var).value)
+            return false;
+    return true;
 }
 
 Plan make_plan(const Model& m, ChannelId channel) {
@@ -252,7 +258,7 @@ Plan make_plan(const Model& m, ChannelId channel) {
         if (!r.posed || t.tuples != TupleKind::Paired || !t.align || !m.auto_align() || !covers(t, channel)) continue;
         const ChannelId other = t.channels[0] == channel ? t.channels[1] : t.channels[0];
         if (other == channel) continue;
-        if (grid_times_in(m, channel, t.time_range) != grid_times_in(m, other, t.time_range)) plan.misaligned = true;
+        if (!aligned(m, channel, other, t.time_range)) plan.misaligned = true;
         plan.partners.push_back({other, t.time_range});
         touched.push_back(other);
     }
@@ -267,23 +273,15 @@ Plan make_plan(const Model& m, ChannelId channel) {
     return plan;
 }
 
-// Where a CP at time index t goes in a channel's list (the first CP not before it).
-size_t position_of(const Model& m, ChannelId c, int64_t t) {
-    const auto& cps = m.channel(c).cps;
-    const auto it = std::lower_bound(cps.begin(), cps.end(), t,
-                                     [&](CpId a, int64_t time) { return m.var(m.cp(a).time_var).value < time; });
-    return static_cast<size_t>(it - cps.begin());
-}
-
 // Builds and reduces the small problem at each time grid point.
 class RegionBuilder {
 public:
     RegionBuilder(const Model& model, ChannelId channel) : m_(model), channel_(channel), plan_(make_plan(model, channel)),
                                                            problem_(model) {}
 
-    bool occupied(int64_t t) const {
+    bool occupied(int64_t t) {
         const auto& cps = m_.channel(channel_).cps;
-        const size_t at = position_of(m_, channel_, t);
+        const size_t at = position_of(channel_, t);
         return at < cps.size() && m_.var(m_.cp(cps[at]).time_var).value == t;
     }
 
@@ -319,7 +317,7 @@ private:
     }
     void add_inserted(ChannelId c, int64_t t) {
         const auto& cps = m_.channel(c).cps;
-        InsertedCp x{c, position_of(m_, c, t)};
+        InsertedCp x{c, position_of(c, t)};
         if (x.position > 0) x.previous = cps[x.position - 1];
         if (x.position < cps.size()) x.next = cps[x.position];
         inserted_.push_back(x);
@@ -363,9 +361,10 @@ private:
         int32_t new_index = 0;  // its index among the CPs in range
         int32_t count() const { return last - first + (inserted >= 0 ? 1 : 0); }
     };
-    Side side_of(const Template& tmpl, ChannelId c, double time) const {
+    Side side_of(RequirementId id, ChannelId c, double time) {
+        const Template& tmpl = m_.requirement(id).tmpl;
         Side s{c, 0, 0};
-        std::tie(s.first, s.last) = m_.cps_in_time_range(c, tmpl.time_range.lo, tmpl.time_range.hi);
+        std::tie(s.first, s.last) = in_range(id, c);
         const int i = inserted_index(c);
         if (i >= 0 && tmpl.time_range.contains(time)) {
             s.inserted = i;
@@ -384,10 +383,10 @@ private:
         return {cps[static_cast<size_t>(s.first + k)], -1};
     }
     // The CP in range of a side at time index t (the inserted one, or a model CP), if any.
-    std::optional<TupleCp> at_time(const Side& s, int64_t t) const {
+    std::optional<TupleCp> at_time(const Side& s, int64_t t) {
         if (s.inserted >= 0) return TupleCp{-1, s.inserted};
         const auto& cps = m_.channel(s.channel).cps;
-        const size_t at = position_of(m_, s.channel, t);
+        const size_t at = position_of(s.channel, t);
         if (at < static_cast<size_t>(s.first) || at >= static_cast<size_t>(s.last)) return std::nullopt;
         if (m_.var(m_.cp(cps[at]).time_var).value != t) return std::nullopt;
         return TupleCp{cps[at], -1};
@@ -397,7 +396,7 @@ private:
     // the CPs that share a time. Only tuples with an inserted CP are new.
     void expand_paired(RequirementId id, double time, int64_t t) {
         const Template& tmpl = m_.requirement(id).tmpl;
-        const Side a = side_of(tmpl, tmpl.channels[0], time), b = side_of(tmpl, tmpl.channels[1], time);
+        const Side a = side_of(id, tmpl.channels[0], time), b = side_of(id, tmpl.channels[1], time);
         if (a.inserted < 0 && b.inserted < 0) return;
         if (a.count() == b.count()) {
             if (a.inserted >= 0) add_patterns(id, {element(a, a.new_index), element(b, a.new_index)});
@@ -413,11 +412,50 @@ private:
         }
     }
 
+    // Where a CP at time index t goes in a channel's list (the first CP not before it). The
+    // region is asked for in increasing t, so after one binary search per channel a cursor
+    // moves forward: a query costs what it covers, whatever the length of the take.
+    size_t position_of(ChannelId c, int64_t t) {
+        const auto& cps = m_.channel(c).cps;
+        auto time = [&](size_t i) { return m_.var(m_.cp(cps[i]).time_var).value; };
+        auto it = std::find_if(cursors_.begin(), cursors_.end(), [&](const Cursor& k) { return k.channel == c; });
+        if (it == cursors_.end() || (it->position > 0 && time(it->position - 1) >= t)) {
+            const auto found = std::lower_bound(cps.begin(), cps.end(), t,
+                                                [&](CpId x, int64_t tt) { return m_.var(m_.cp(x).time_var).value < tt; });
+            const auto position = static_cast<size_t>(found - cps.begin());
+            if (it == cursors_.end()) cursors_.push_back({c, position});
+            else it->position = position;
+            return position;
+        }
+        while (it->position < cps.size() && time(it->position) < t) ++it->position;
+        return it->position;
+    }
+    // The model's CPs of a channel in a requirement's time range, which no insertion changes.
+    std::pair<int32_t, int32_t> in_range(RequirementId id, ChannelId c) {
+        for (const RangeOfCps& r : ranges_)
+            if (r.requirement == id && r.channel == c) return {r.first, r.last};
+        const Interval range = m_.requirement(id).tmpl.time_range;
+        const auto [first, last] = m_.cps_in_time_range(c, range.lo, range.hi);
+        ranges_.push_back({id, c, first, last});
+        return {first, last};
+    }
+
+    struct Cursor {
+        ChannelId channel;
+        size_t position;
+    };
+    struct RangeOfCps {
+        RequirementId requirement;
+        ChannelId channel;
+        int32_t first, last;
+    };
     const Model& m_;
     ChannelId channel_;
     Plan plan_;
     LocalProblem problem_;
     std::vector<InsertedCp> inserted_;
+    std::vector<Cursor> cursors_;
+    std::vector<RangeOfCps> ranges_;
 };
 
 }  // namespace
