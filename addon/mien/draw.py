@@ -4,6 +4,8 @@ key, keys coloured by status (set, blocking, frozen, free), and where a new key 
 on the active channel (paper Figure 8). Drawn in (frame, value) coordinates (POST_VIEW)."""
 
 import bisect
+import math
+import weakref
 
 import bpy
 import gpu
@@ -23,11 +25,14 @@ REGION_COLOR = (0.25, 0.75, 1.0, 0.30)
 REGION_EDGE_COLOR = (0.35, 0.8, 1.0, 0.9)
 STUCK_COLOR = (1.0, 0.15, 0.15, 1.0)
 MAX_SELECTED_FOR_BANDS = 64
-MAX_REGION_FRAMES = 1200
+MAX_REGION_FRAMES = 1200  # frames asked for at once; a wider view draws no insertion region
+REGION_BLOCK = 64  # frames: the asked range is padded and snapped to these, so small pans reuse it
 MAX_BLOCKING_POINTS = 4000  # keys drawn as blocking per redraw (visible part of grabbed channels)
 
 _handle = None
-_cache = {"sel": None, "bands": None, "statuses": None, "region_key": None, "region": None}
+_cache = {"sel": None, "bands": None, "statuses": None,
+          "region_key": None, "region_model": None, "region_span": None, "region": None,
+          "region_status": ""}
 _shader = None
 
 
@@ -83,6 +88,24 @@ def selection_overlay(s):
 
 
 def insertion_overlay(s, context):
+    """[(t, vmin, vmax)] of the insertion region over the visible frames of the active channel.
+
+    Asked of the engine only when the model (its object and version), the channel or the visible
+    frames outside the range asked last time change; the range is padded by up to half a view
+    on each side, so panning reuses it. A view of more than MAX_REGION_FRAMES frames gets
+    nothing, and insertion_status() says why, rather than a query that could stall the redraw."""
+    status = _cache["region_status"]
+    region = _insertion_region(s, context)
+    if _cache["region_status"] != status:
+        # the panel says why nothing is drawn: redraw it when that changes
+        for r in getattr(context.area, "regions", ()):
+            if r.type == 'UI':
+                r.tag_redraw()
+    return region
+
+
+def _insertion_region(s, context):
+    _cache["region_status"] = ""
     fc = getattr(context, "active_editable_fcurve", None)
     if fc is None:
         return []
@@ -93,18 +116,36 @@ def insertion_overlay(s, context):
     v2d = region.view2d
     t0, _ = v2d.region_to_view(0, 0)
     t1, _ = v2d.region_to_view(region.width, 0)
-    t0, t1 = int(t0) - 1, int(t1) + 1
+    t0, t1 = math.floor(t0), math.ceil(t1)
     if t1 - t0 > MAX_REGION_FRAMES:
-        mid = (t0 + t1) // 2
-        t0, t1 = mid - MAX_REGION_FRAMES // 2, mid + MAX_REGION_FRAMES // 2
-    key = (s.version, idx, t0, t1)
-    if _cache["region_key"] != key:
-        _cache["region_key"] = key
-        try:
-            _cache["region"] = s.model.insertion_region(s.channels[idx].cid, float(t0), float(t1))
-        except engine.MienError:
-            _cache["region"] = []
+        _cache["region_status"] = "Insertion region: zoom in to see it (%d frames visible, at most %d)" % (
+            t1 - t0, MAX_REGION_FRAMES)
+        return []
+    model = _cache["region_model"]() if _cache["region_model"] is not None else None
+    key = (s.version, idx, s.channels[idx].cid)
+    span = _cache["region_span"]
+    if model is s.model and _cache["region_key"] == key and span[0] <= t0 and t1 <= span[1]:
+        return _cache["region"]
+    pad = min((t1 - t0) // 2, (MAX_REGION_FRAMES - (t1 - t0)) // 2)
+    q0 = (t0 - pad) // REGION_BLOCK * REGION_BLOCK
+    q1 = -(-(t1 + pad) // REGION_BLOCK) * REGION_BLOCK
+    if q1 - q0 > MAX_REGION_FRAMES:
+        q0, q1 = t0, t1
+    # a weak reference: a session rebuilt after undo starts its version again, and its model
+    # must not be taken for the old one (nor kept alive by this cache)
+    _cache["region_model"] = weakref.ref(s.model)
+    _cache["region_key"] = key
+    _cache["region_span"] = (q0, q1)
+    try:
+        _cache["region"] = s.model.insertion_region(s.channels[idx].cid, float(q0), float(q1))
+    except engine.MienError:
+        _cache["region"] = []
     return _cache["region"]
+
+
+def insertion_status():
+    """Why the last redraw drew no insertion region though it is on ('' when it drew one)."""
+    return _cache["region_status"]
 
 
 def _pixel_size(region):

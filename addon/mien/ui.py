@@ -3,7 +3,7 @@
 
 import bpy
 
-from . import engine, runtime
+from . import draw, engine, runtime
 
 
 class MIEN_UL_violations(bpy.types.UIList):
@@ -123,6 +123,8 @@ class MIEN_PT_main(_MienPanel, bpy.types.Panel):
         col = layout.column(align=True)  # one per row: side by side both labels clip
         col.prop(props, "show_overlay", toggle=True, icon='OVERLAY')
         col.prop(props, "show_insertion", toggle=True, icon='KEYFRAME')
+        if props.show_insertion and draw.insertion_status():
+            _wrapped_label(col, context, draw.insertion_status(), indent=20, icon='INFO')
 
 
 class MIEN_PT_requirements(_MienPanel, bpy.types.Panel):
