@@ -50,7 +50,6 @@ public:
         inserted_time_.clear();
         inserted_value_.clear();
         constraints_.clear();
-        generals_.clear();
     }
 
     // The inserted CP's variables: its time (point t) and value (its channel's domain).
@@ -131,89 +130,156 @@ private:
             core.lo = static_cast<double>(g.ceil_index(c.allowed.lo));
             core.hi = static_cast<double>(g.floor_index(c.allowed.hi));
         }
-        (c.kind == ConstraintKind::General ? generals_ : constraints_).push_back({std::move(c), core});
+        constraints_.push_back({std::move(c), core});
     }
 
+    // What a reduction did, as the propagator's work list sees it.
+    struct Effect {
+        bool narrowed = false;  // some domain shrank
+        bool rounded = false;   // a bound was rounded inward to the grid: reduce it again
+    };
     // One reduction on `bounds`, as the propagator does it (on grid indices, or on values
     // rounded inward to the grid). False if a domain became empty.
-    bool apply(const LocalConstraint& k, std::vector<Var>& bounds) const;
+    bool apply(const LocalConstraint& k, std::vector<Var>& bounds, Effect* effect = nullptr) const;
+    // The propagator's run replayed: exact, for one inserted CP (see reduce()).
+    Outcome replay();
+    Outcome fixpoint();
+    Outcome outcome(bool exact) const;
+    bool involves(const LocalConstraint& k, VarId v) const {
+        return std::find(k.core.vars.begin(), k.core.vars.begin() + k.core.arity, v) != k.core.vars.begin() + k.core.arity;
+    }
 
     const Model& model_;
     std::vector<Var> vars_;
     std::vector<std::pair<VarId, VarId>> model_vars_;  // model variable -> local
     std::vector<VarId> inserted_time_, inserted_value_;
-    std::vector<LocalConstraint> constraints_;  // the basic kinds
-    std::vector<LocalConstraint> generals_;     // expressions
+    std::vector<LocalConstraint> constraints_;  // in the order the insertion would add them
     std::vector<Var> box_, scratch_;            // reduce()'s, kept for their capacity
+    std::vector<size_t> queue_;                 // replay()'s work list
+    std::vector<bool> queued_;
 };
 
-bool LocalProblem::apply(const LocalConstraint& k, std::vector<Var>& bounds) const {
+bool LocalProblem::apply(const LocalConstraint& k, std::vector<Var>& bounds, Effect* effect) const {
     const ConstraintCore& c = k.core;
+    Effect seen;
+    auto narrow_var = [&](Var& v, int64_t lo, int64_t hi) {
+        if (lo <= v.lo && hi >= v.hi) return true;
+        seen.narrowed = true;
+        return narrow(v.lo, v.hi, lo, hi);
+    };
+    bool ok = true;
     if (c.on_grid() && c.arity == 1) {
-        Var& x = bounds[c.vars[0]];
-        return narrow(x.lo, x.hi, static_cast<int64_t>(c.lo), static_cast<int64_t>(c.hi));
-    }
-    if (c.on_grid()) {
+        ok = narrow_var(bounds[c.vars[0]], static_cast<int64_t>(c.lo), static_cast<int64_t>(c.hi));
+    } else if (c.on_grid()) {
         const auto a = static_cast<int64_t>(c.lo), b = static_cast<int64_t>(c.hi);
-        if (a > b) return false;
         Var& x0 = bounds[c.vars[0]];
         Var& x1 = bounds[c.vars[1]];
         const int64_t lo0 = std::max(x0.lo, x1.lo + a), hi0 = std::min(x0.hi, x1.hi + b);
         const int64_t lo1 = std::max(x1.lo, x0.lo - b), hi1 = std::min(x1.hi, x0.hi - a);
-        return narrow(x0.lo, x0.hi, lo0, hi0) && narrow(x1.lo, x1.hi, lo1, hi1);
+        ok = a <= b && narrow_var(x0, lo0, hi0) && narrow_var(x1, lo1, hi1);
+    } else {
+        Interval x[4];
+        for (int i = 0; i < c.arity; ++i) {
+            const Var& v = bounds[c.vars[i]];
+            const Grid& g = model_.grid(v.kind);
+            x[i] = {g.value(v.lo), g.value(v.hi)};
+        }
+        const double gap = model_.options().time_step;
+        Interval range;
+        ok = c.kind == ConstraintKind::General ? reduce_constraint(k.constraint, x, range, gap)
+                                               : reduce_basic(c, x, nullptr, gap);
+        int64_t lo[4], hi[4];
+        for (int i = 0; ok && i < c.arity; ++i) {
+            const Var& v = bounds[c.vars[i]];
+            const Grid& g = model_.grid(v.kind);
+            lo[i] = g.ceil_index(x[i].lo);
+            hi[i] = g.floor_index(x[i].hi);
+            const double tol = 1e-9 * g.step;
+            if ((lo[i] > v.lo && std::fabs(g.value(lo[i]) - x[i].lo) > tol) ||
+                (hi[i] < v.hi && std::fabs(g.value(hi[i]) - x[i].hi) > tol))
+                seen.rounded = true;
+        }
+        for (int i = 0; ok && i < c.arity; ++i) ok = narrow_var(bounds[c.vars[i]], lo[i], hi[i]);
     }
-    Interval x[4];
-    for (int i = 0; i < c.arity; ++i) {
-        const Var& v = bounds[c.vars[i]];
-        const Grid& g = model_.grid(v.kind);
-        x[i] = {g.value(v.lo), g.value(v.hi)};
-    }
-    const double gap = model_.options().time_step;
-    Interval range;
-    const bool reduced = c.kind == ConstraintKind::General ? reduce_constraint(k.constraint, x, range, gap)
-                                                           : reduce_basic(c, x, nullptr, gap);
-    if (!reduced) return false;
-    for (int i = 0; i < c.arity; ++i) {
-        Var& v = bounds[c.vars[i]];
-        const Grid& g = model_.grid(v.kind);
-        if (!narrow(v.lo, v.hi, g.ceil_index(x[i].lo), g.floor_index(x[i].hi))) return false;
-    }
-    return true;
+    if (effect) *effect = seen;
+    return ok;
 }
 
-LocalProblem::Outcome LocalProblem::reduce() {
+LocalProblem::Outcome LocalProblem::reduce() { return inserted_value_.size() == 1 ? replay() : fixpoint(); }
+
+LocalProblem::Outcome LocalProblem::outcome(bool exact) const {
+    const Var& v = box_[inserted_value_.front()];
+    const Grid& vg = model_.grid(VarKind::Value);
+    return {{vg.value(v.lo), vg.value(v.hi)}, exact};
+}
+
+// With one inserted CP only its value can narrow (its time and every other variable are
+// points), and the constraints of the model with the CP inserted that the propagator reaches
+// are the ones built here, in the order the insertion adds them to the CP's variables. So the
+// propagator's run is replayed step for step: the work list starts with the constraints of the
+// value, then those of the time, and is taken last in, first out; a narrowed value queues its
+// other constraints, a reduction rounded to the grid itself. The result is propagation's,
+// expressions included, whatever the order dependence of their reductions.
+LocalProblem::Outcome LocalProblem::replay() {
+    box_ = vars_;
+    const VarId value = inserted_value_.front(), time = inserted_time_.front();
+    queue_.clear();
+    queued_.assign(constraints_.size(), false);
+    auto enqueue = [&](size_t k) {
+        if (queued_[k]) return;
+        queued_[k] = true;
+        queue_.push_back(k);
+    };
+    for (VarId v : {value, time})
+        for (size_t k = 0; k < constraints_.size(); ++k)
+            if (involves(constraints_[k], v)) enqueue(k);
+    while (!queue_.empty()) {
+        const size_t k = queue_.back();
+        queue_.pop_back();
+        queued_[k] = false;
+        Effect effect;
+        if (!apply(constraints_[k], box_, &effect)) return {Interval::empty_set(), true};
+        if (effect.narrowed)
+            for (size_t j = 0; j < constraints_.size(); ++j)
+                if (j != k && involves(constraints_[j], value)) enqueue(j);
+        if (effect.rounded) enqueue(k);
+    }
+    return outcome(true);
+}
+
+// With a partner, both values narrow and the order of the propagator's work list is that of a
+// nested insertion; instead: every reduction to a common fixpoint, in rounds.
+LocalProblem::Outcome LocalProblem::fixpoint() {
     const Outcome none{Interval::empty_set(), true};  // empty is exact: propagation narrows no less
+    auto general = [](const LocalConstraint& k) { return k.core.kind == ConstraintKind::General; };
     // Propagation applies each expression at least once, to a box inside this first one, and
     // expressions are monotone: each one's result on the first box contains propagation's.
-    std::vector<Var>& box = box_;
-    std::vector<Var>& scratch = scratch_;
-    box = vars_;
-    for (const LocalConstraint& k : generals_) {
-        std::vector<Var>& alone = scratch;
-        alone = vars_;
-        if (!apply(k, alone)) return none;
-        for (size_t i = 0; i < box.size(); ++i)
-            if (!narrow(box[i].lo, box[i].hi, alone[i].lo, alone[i].hi)) return none;
+    box_ = vars_;
+    for (const LocalConstraint& k : constraints_) {
+        if (!general(k)) continue;
+        scratch_ = vars_;
+        if (!apply(k, scratch_)) return none;
+        for (size_t i = 0; i < box_.size(); ++i)
+            if (!narrow(box_[i].lo, box_[i].hi, scratch_[i].lo, scratch_[i].hi)) return none;
     }
     // The basic kinds to their greatest fixpoint inside that box, which contains propagation's
     // result (a fixpoint of each of them).
     bool converged = false;
     for (int round = 0; round < kMaxInsertionRounds && !converged; ++round) {
-        scratch = box;
+        scratch_ = box_;
         for (const LocalConstraint& k : constraints_)
-            if (!apply(k, box)) return none;
-        converged = std::equal(box.begin(), box.end(), scratch.begin(), same_bounds);
+            if (!general(k) && !apply(k, box_)) return none;
+        converged = std::equal(box_.begin(), box_.end(), scratch_.begin(), same_bounds);
     }
     // A fixpoint of every reduction, expressions included, lies inside propagation's result.
     bool exact = converged;
-    for (const LocalConstraint& k : generals_) {
+    for (const LocalConstraint& k : constraints_) {
         if (!exact) break;
-        scratch = box;
-        exact = apply(k, scratch) && std::equal(scratch.begin(), scratch.end(), box.begin(), same_bounds);
+        if (!general(k)) continue;
+        scratch_ = box_;
+        exact = apply(k, scratch_) && std::equal(scratch_.begin(), scratch_.end(), box_.begin(), same_bounds);
     }
-    const Var& v = box[inserted_value_.front()];
-    const Grid& vg = model_.grid(VarKind::Value);
-    return {{vg.value(v.lo), vg.value(v.hi)}, exact};
+    return outcome(exact);
 }
 
 // The requirements an insertion into `channel` re-expands, and the partner channels it inserts

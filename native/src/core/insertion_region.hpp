@@ -11,14 +11,17 @@
 // problem over the new CPs and their neighbours, whose cost does not depend on the length of
 // the take (binary searches aside).
 //
-// `exact` says the interval is the one propagation gives. It is whenever the small problem
-// reaches a fixpoint of all its reductions, which is the case for the basic kinds (range,
-// difference, ratio, quotient), whose reductions are exact projections, also between a new CP
-// and its partner. Otherwise the interval is an outer approximation (it contains that one):
-// - an expression constraint (HC4) on a new CP whose reduction is not idempotent (a variable
-//   occurring twice): propagation's result then depends on the order of its work list, so
-//   each expression is applied once, to the first box, and the basic kinds to their fixpoint;
-// - a new CP and its partner still narrowing each other after kMaxInsertionRounds rounds;
+// `exact` says the interval is the one propagation gives. It always is with one new CP: only
+// its value can narrow, so the propagator's work list is replayed in the order the insertion
+// adds the constraints, which also gives expressions (HC4, whose reductions are not idempotent
+// and so depend on that order) their exact result. With a partner both values narrow, and the
+// reductions are taken to a common fixpoint instead: exact for the basic kinds (range,
+// difference, ratio, quotient: exact projections). Otherwise the interval is an outer
+// approximation (it contains propagation's):
+// - with a partner, an expression constraint not at its fixpoint where the basic kinds are:
+//   each expression is then applied once, to the first box, and the basic kinds to their
+//   fixpoint inside what that leaves;
+// - with a partner, the two still narrowing each other after kMaxInsertionRounds rounds;
 // - an aligning paired requirement whose channels are not aligned now (a real insertion would
 //   insert CPs at other times too): the channel's whole value domain.
 // An empty interval is always exact.
