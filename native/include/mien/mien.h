@@ -197,7 +197,9 @@ MIEN_API mien_status mien_model_changed_channels(const mien_model *model, mien_c
                                                  int32_t capacity, int32_t *out_n);
 
 /* Where a new CP may be inserted in a channel between t_from and t_to (paper Figure 8), with all
- * other CPs blocked: for each time grid point, the value interval (vmin > vmax where none). */
+ * other CPs blocked: for each free time grid point, the value interval (vmin > vmax where none).
+ * The interval propagation gives after inserting there; in a few cases with a symmetric
+ * partner, a superset of it (core/insertion_region.hpp says which). The model is not changed. */
 MIEN_API mien_status mien_insertion_region(mien_model *model, mien_channel_id channel, double t_from,
                                            double t_to, double *times, double *value_min,
                                            double *value_max, int32_t capacity, int32_t *out_n);

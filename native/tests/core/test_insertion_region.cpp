@@ -145,7 +145,7 @@ bool contains(Interval outer, Interval inner) { return inner.empty() || (outer.l
 }  // namespace
 
 TEST(InsertionRegion, EqualsTheBruteForceWhereExactAndContainsItElsewhere) {
-    int points = 0, feasible = 0, exact = 0, wider = 0, inexact = 0, trial_failed = 0;
+    int points = 0, feasible = 0, exact = 0, wider = 0, whole_domain = 0, inexact = 0, trial_failed = 0;
     for (uint64_t seed = 1; seed <= 700; ++seed) {
         const Model m = random_model(seed);
         for (ChannelId c = 0; c < m.channel_count(); ++c) {
@@ -174,18 +174,20 @@ TEST(InsertionRegion, EqualsTheBruteForceWhereExactAndContainsItElsewhere) {
                         << "seed " << seed << " channel " << c << " t=" << time << ": [" << got[i].value.lo << ", "
                         << got[i].value.hi << "] misses brute force's [" << value.lo << ", " << value.hi << "]";
                     wider += !same(got[i].value, value);
+                    whole_domain += got[i].value == Interval{0, 1};  // the channels' domain
                 }
             }
         }
     }
-    std::printf("%d points (%d feasible): %d exact, %d outer approximations, of them %d strictly wider; "
-                "%d channels where a real insertion fails\n",
-                points, feasible, exact, inexact, wider, trial_failed);
+    std::printf("%d points (%d feasible): %d exact, %d outer approximations, of them %d strictly wider and %d "
+                "the whole value domain; %d channels where a real insertion fails\n",
+                points, feasible, exact, inexact, wider, whole_domain, trial_failed);
     // the generator must reach every case, or the comparison proves little
     EXPECT_GT(points, 30000);
     EXPECT_GT(feasible, 10000);
     EXPECT_GT(points - feasible, 5000);
     EXPECT_GT(inexact, 0);
+    EXPECT_GT(exact, points * 95 / 100);
 }
 
 TEST(InsertionRegion, LeavesTheModelAsItWas) {
