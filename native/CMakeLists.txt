@@ -40,8 +40,11 @@ add_library(mien SHARED)
 target_link_libraries(mien PRIVATE mien_core_objects mien_engine_objects)
 target_include_directories(mien PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 set_target_properties(mien PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 1)
-# The add-on loads the library into Blender's process: keep the C++ runtime private to it.
-target_link_options(mien PRIVATE -static-libstdc++ -static-libgcc -Wl,--no-undefined)
+# The add-on loads the library into Blender's process: keep the C++ runtime private to it, its
+# symbols unexported too: else the shared libraries libmien needs (libtomlplusplus) bind to
+# libmien's copy of libstdc++ in a host that has none loaded globally (bpy in a plain
+# python), and mix two runtimes' locale state (toml++ then rejects every float).
+target_link_options(mien PRIVATE -static-libstdc++ -static-libgcc -Wl,--exclude-libs,ALL -Wl,--no-undefined)
 
 add_subdirectory(tests)
 if(MIEN_BUILD_BENCHMARKS)
