@@ -28,23 +28,19 @@ MAX_BLOCKING_POINTS = 4000  # keys drawn as blocking per redraw (visible part of
 
 _handle = None
 _cache = {"sel": None, "bands": None, "statuses": None, "region_key": None, "region": None}
-_shader = None
 
 
-def _get_shader():
-    global _shader
-    if _shader is None:
-        _shader = gpu.shader.from_builtin(compat.UNIFORM_COLOR_SHADER)
-    return _shader
-
-
-def _draw(shader, kind, coords, color):
+def _draw(kind, coords, color, size=1.0):
+    """size: line width or point size in pixels (compat picks the shader that honours it)."""
     if not coords:
         return
+    shader = compat.overlay_shader(kind)
     batch = batch_for_shader(shader, kind, {"pos": coords})
     shader.bind()
     shader.uniform_float("color", color)
+    restore = compat.overlay_size(shader, kind, size)
     batch.draw(shader)
+    restore()
 
 
 def selection_overlay(s):
@@ -166,7 +162,6 @@ def draw_callback():
         return
     try:
         s.resolve()
-        shader = _get_shader()
         gpu.state.blend_set('ALPHA')
         region = context.region
         px, py = _pixel_size(region)
@@ -180,8 +175,8 @@ def draw_callback():
                     top = hi if hi - lo >= 2 * py else lo + 2 * py
                     tris += [(a, lo), (b, lo), (b, top), (a, lo), (b, top), (a, top)]
                     edges += [(a, lo), (b, lo), (a, top), (b, top)]
-            _draw(shader, 'TRIS', tris, REGION_COLOR)
-            _draw(shader, 'LINES', edges, REGION_EDGE_COLOR)
+            _draw('TRIS', tris, REGION_COLOR)
+            _draw('LINES', edges, REGION_EDGE_COLOR)
         if props.show_overlay:
             grabbed, bands, statuses = selection_overlay(s)
             boxes, lines = [], []
@@ -194,10 +189,8 @@ def draw_callback():
                 hv = 6 * py
                 lines += [(tmin, v - hv), (tmin, v + hv), (tmax, v - hv), (tmax, v + hv),
                           (t - ht, vmin), (t + ht, vmin), (t - ht, vmax), (t + ht, vmax)]
-            _draw(shader, 'TRIS', boxes, BOX_COLOR)
-            gpu.state.line_width_set(2.0)
-            _draw(shader, 'LINES', lines, BAND_COLOR)
-            gpu.state.line_width_set(1.0)
+            _draw('TRIS', boxes, BOX_COLOR)
+            _draw('LINES', lines, BAND_COLOR, 2.0)
             by_status = {}
             if grabbed:
                 t0, t1 = _visible_frames(region)
@@ -212,10 +205,8 @@ def draw_callback():
                 else:
                     t, v = s.channel_of_cp(cp).good.pos(cp)
                 by_status.setdefault(st, []).append((t, v))
-            gpu.state.point_size_set(9.0)
             for st in (engine.VAR_BLOCKING, engine.VAR_FREE, engine.VAR_FROZEN, engine.VAR_SET):
-                _draw(shader, 'POINTS', by_status.get(st, []), STATUS_COLORS[st])
-            gpu.state.point_size_set(1.0)
+                _draw('POINTS', by_status.get(st, []), STATUS_COLORS[st], 9.0)
             p = s.pending
             if p is not None and p.failed:
                 # no acceptable repair: a red cross on each grabbed key, held at its good place
@@ -223,9 +214,7 @@ def draw_callback():
                 for cp, t, v in grabbed:
                     a, b = 8 * px, 8 * py
                     cross += [(t - a, v - b), (t + a, v + b), (t - a, v + b), (t + a, v - b)]
-                gpu.state.line_width_set(3.0)
-                _draw(shader, 'LINES', cross, STUCK_COLOR)
-                gpu.state.line_width_set(1.0)
+                _draw('LINES', cross, STUCK_COLOR, 3.0)
         gpu.state.blend_set('NONE')
     except Exception as e:  # a drawing error must never take the editor down
         print("Mien overlay: %s" % e)

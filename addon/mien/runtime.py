@@ -4,12 +4,13 @@
 import bpy
 from bpy.app.handlers import persistent
 
-from . import engine
+from . import compat, engine
 from .session import Session
 
 _sessions = {}   # Key datablock name -> Session
 _messages = {}   # Key datablock name -> build error of the last attempt
 _status_clear_at = [0.0]
+_other_digests = {}  # Key datablock name -> digest of the other slots' curves of its shared action
 
 
 def settings_of(scene):
@@ -89,6 +90,7 @@ def drop_sessions():
                 pass
             s.pending = None
     _sessions.clear()
+    _other_digests.clear()
 
 
 def sessions():
@@ -173,6 +175,8 @@ def on_depsgraph_update(scene, depsgraph):
     s = get_session(obj=obj)
     if s is None:
         return
+    if _other_slots_changed(key) and s.pending is None:
+        return  # the object's or mesh's own curves in the shared action moved, not the Key's
     status_before = s.status
     s.process()
     if s.pending is not None and not bpy.app.timers.is_registered(_poll_pending):
@@ -186,6 +190,18 @@ def on_depsgraph_update(scene, depsgraph):
     if s.status != status_before:
         s_props_last = s.conflict
         _store_conflict(scene, s_props_last)
+
+
+def _other_slots_changed(key):
+    """With an action shared by the object, mesh and Key (4.4+), an edit of any of their curves
+    updates the Action and the Key alike: tell the others' edits apart by their curves' digest."""
+    if not compat.shared_action(key):
+        _other_digests.pop(key.name, None)
+        return False
+    d = compat.other_slots_digest(key)
+    before = _other_digests.get(key.name)
+    _other_digests[key.name] = d
+    return before is not None and d != before
 
 
 def _store_conflict(scene, conflict):

@@ -3,7 +3,7 @@
 
 import bpy
 
-from . import engine, runtime
+from . import compat, engine, runtime
 
 
 class MIEN_UL_violations(bpy.types.UIList):
@@ -115,6 +115,9 @@ class MIEN_PT_main(_MienPanel, bpy.types.Panel):
         n_anim = sum(1 for ch in s.channels if ch.good is not None)
         _wrapped_label(col, context, "%s: %d channels, %d animated" % (obj.name, len(s.channels),
                                                                       n_anim))
+        note = compat.slot_note(obj.data.shape_keys)
+        if note:
+            _wrapped_label(col, context, note, icon='INFO')
         if s.build_error:
             col.alert = True
             _wrapped_label(col, context, s.build_error)
