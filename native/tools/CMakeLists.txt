@@ -7,9 +7,13 @@ target_compile_options(mien-check PRIVATE ${MIEN_WARNINGS})
 
 # The Blender export script lives beside the binary in the build tree and in
 # <prefix>/share/mien once installed; mien-check looks in both (or $MIEN_BLENDER_EXPORT).
+# It reads the Key's curves through the add-on's compat.py (one slot-aware reader for every
+# Blender version), placed beside it as mien_compat.py.
 configure_file(mien_check_export.py ${CMAKE_CURRENT_BINARY_DIR}/mien_check_export.py COPYONLY)
+configure_file(${PROJECT_SOURCE_DIR}/addon/mien/compat.py ${CMAKE_CURRENT_BINARY_DIR}/mien_compat.py COPYONLY)
 install(TARGETS mien-check RUNTIME DESTINATION bin)
 install(FILES mien_check_export.py DESTINATION share/mien)
+install(FILES ${PROJECT_SOURCE_DIR}/addon/mien/compat.py DESTINATION share/mien RENAME mien_compat.py)
 
 # Command tests (tests/check/): run the built binary on the real captures.
 if(EXISTS ${PROJECT_SOURCE_DIR}/tests/check/check_tests.cmake)

@@ -57,9 +57,11 @@ if command -v "$blender" >/dev/null; then
   # The .blend concatenated 10 times: every F-curve's keys repeated, shifted by the take's length.
   cat > "$tmp/x10.py" <<'EOF'
 import array, sys, bpy
-src, dst = sys.argv[sys.argv.index("--") + 1:][:2]
+src, dst, addon = sys.argv[sys.argv.index("--") + 1:][:3]
+sys.path.insert(0, addon)
+import compat  # the add-on's: the Key's curves through its slot on every Blender version
 bpy.ops.wm.open_mainfile(filepath=src, load_ui=False, use_scripts=False)
-for fc in bpy.data.objects["LLF_Face"].data.shape_keys.animation_data.action.fcurves:
+for fc in compat.key_fcurves(bpy.data.objects["LLF_Face"].data.shape_keys):
     n = len(fc.keyframe_points)
     co = array.array("f", bytes(8 * n)); fc.keyframe_points.foreach_get("co", co)
     span = co[2 * (n - 1)] - co[0] + 1
@@ -75,7 +77,7 @@ for fc in bpy.data.objects["LLF_Face"].data.shape_keys.animation_data.action.fcu
 bpy.ops.wm.save_as_mainfile(filepath=dst, compress=False)
 EOF
   "$blender" -b --factory-startup --python-exit-code 1 --python "$tmp/x10.py" -- \
-    "$data/facial_30fps.blend" "$tmp/facial_x10.blend" >"$tmp/x10.log" 2>&1 \
+    "$data/facial_30fps.blend" "$tmp/facial_x10.blend" "$source_dir/addon/mien" >"$tmp/x10.log" 2>&1 \
     || { echo "bench: making the 10x .blend failed:"; tail -5 "$tmp/x10.log"; exit 2; }
   # The take as an animator's curves: Bezier keys with AUTO handles (checked between keys).
   MIEN_SHARED_DIR="$shared" "$blender" -b --factory-startup --python-exit-code 1 \

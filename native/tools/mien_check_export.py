@@ -17,12 +17,31 @@
 #   samples   frame, value pairs evaluated by Blender (fc.evaluate) between the keys of every
 #             other segment that can leave the straight line between its keys (easing modes),
 #             and of every segment of a curve with F-modifiers: 2 * samples floats.
-# Standard library and bpy only; files are opened without running their scripts.
+# Standard library and bpy only, and the add-on's compat.py for the Key's curves (the one
+# slot-aware reader): mien_compat.py beside this script (build tree, installed), else the
+# source tree's addon/mien/compat.py. Files are opened without running their scripts.
 import array
+import importlib.util
 import json
+import os
 import sys
 
 import bpy
+
+
+def _load_compat():
+    here = os.path.dirname(os.path.abspath(__file__))
+    for path in (os.path.join(here, "mien_compat.py"),
+                 os.path.join(here, "..", "..", "addon", "mien", "compat.py")):
+        if os.path.isfile(path):
+            spec = importlib.util.spec_from_file_location("mien_compat", path)
+            module = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+            return module
+    raise SystemExit("mien_check_export.py: mien_compat.py is missing beside %s" % here)
+
+
+compat = _load_compat()
 
 CONSTANT, LINEAR, BEZIER = 0, 1, 2  # Keyframe.interpolation enum order (Blender 3.x-4.x)
 
@@ -50,20 +69,6 @@ def parse_args(argv):
     return opts
 
 
-def key_fcurves(key):
-    """F-curves of a Key datablock's action; the only place that knows about Blender versions."""
-    ad = key.animation_data
-    if ad is None or ad.action is None:
-        return []
-    action = ad.action
-    slot = getattr(ad, "action_slot", None)
-    if slot is not None and hasattr(action, "layers"):  # Blender 4.4+: slotted actions
-        from bpy_extras import anim_utils
-        bag = anim_utils.action_get_channelbag_for_slot(action, slot)
-        return list(bag.fcurves) if bag is not None else []
-    return list(action.fcurves)
-
-
 def shape_key_objects():
     out = []
     for obj in bpy.data.objects:
@@ -75,7 +80,7 @@ def shape_key_objects():
 
 
 def is_animated(obj):
-    return any(fc.data_path.startswith("key_blocks[") for fc in key_fcurves(obj.data.shape_keys))
+    return any(fc.data_path.startswith("key_blocks[") for fc in compat.key_fcurves(obj.data.shape_keys))
 
 
 def pick_object(name):
@@ -105,7 +110,7 @@ def export_object(obj, spf, numbers):
         raise ValueError("object '%s' uses absolute shape keys (evaluation time), which Mien does not check"
                          % obj.name)
     curves = {}
-    for fc in key_fcurves(key):
+    for fc in compat.key_fcurves(key):
         if fc.array_index == 0 and fc.data_path.startswith("key_blocks[") and fc.data_path.endswith("].value"):
             curves[fc.data_path] = fc
     notes = []

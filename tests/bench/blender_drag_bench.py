@@ -26,7 +26,7 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(ROOT, "addon"))
 
 import mien  # noqa: E402
-from mien import engine, runtime  # noqa: E402
+from mien import compat, engine, runtime  # noqa: E402
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ap = argparse.ArgumentParser()
@@ -96,7 +96,7 @@ def pct(xs, p):
 
 
 def fcurves(obj):
-    return obj.data.shape_keys.animation_data.action.fcurves
+    return compat.key_fcurves(obj.data.shape_keys)
 
 
 def resize_take(obj, factor):
@@ -188,7 +188,7 @@ def drag(obj, s, grabbed, moves, label):
     deselect_all(obj)
     kps = []
     for ch, idx in grabbed:
-        fc = fcurves(obj).find('key_blocks["%s"].value' % ch)
+        fc = compat.find_fcurve(obj.data.shape_keys, 'key_blocks["%s"].value' % ch)
         k = fc.keyframe_points[idx]
         k.select_control_point = True
         kps.append((k, tuple(k.co), tuple(k.handle_left), tuple(k.handle_right)))

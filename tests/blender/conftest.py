@@ -12,10 +12,14 @@ if os.path.join(ROOT, "addon") not in sys.path:
     sys.path.insert(0, os.path.join(ROOT, "addon"))
 
 import mien  # noqa: E402
-from mien import engine, runtime  # noqa: E402
+from mien import compat, engine, runtime  # noqa: E402
 
 if not hasattr(bpy.types.Scene, "mien"):
     mien.register()
+
+# Slotted actions exist from Blender 4.4: their tests are collected there only (the count of
+# tests run per Blender version, which tools/test.sh prints, shows it).
+collect_ignore = [] if compat.SLOTTED else ["test_slots.py"]
 
 
 # Requirement texts several suites load: set "face" of the physical source, one rule each.
@@ -55,11 +59,8 @@ def make_face(curves, sliders=None, name="Face", interpolation='LINEAR'):
         lo, hi = sliders.get(ch, (0.0, 1.0))
         kb.slider_min, kb.slider_max = lo, hi
     key = mesh.shape_keys
-    key.animation_data_create()
-    action = bpy.data.actions.new(name + "Action")
-    key.animation_data.action = action
     for ch, pts in curves.items():
-        fc = action.fcurves.new(path_of(ch), index=0)
+        fc = compat.new_fcurve(key, path_of(ch))
         kp = fc.keyframe_points
         kp.add(len(pts))
         kp.foreach_set("co", [x for p in pts for x in p])
@@ -75,7 +76,7 @@ def make_face(curves, sliders=None, name="Face", interpolation='LINEAR'):
 
 
 def fcurve(obj, ch):
-    return obj.data.shape_keys.animation_data.action.fcurves.find(path_of(ch))
+    return compat.find_fcurve(obj.data.shape_keys, path_of(ch))
 
 
 def keys(obj, ch):
@@ -103,7 +104,7 @@ def select(obj, ch, indices):
 
 
 def deselect_all(obj):
-    for fc in obj.data.shape_keys.animation_data.action.fcurves:
+    for fc in compat.key_fcurves(obj.data.shape_keys):
         n = len(fc.keyframe_points)
         fc.keyframe_points.foreach_set("select_control_point", [False] * n)
 

@@ -73,3 +73,22 @@ def test_version_differences_only_in_compat():
                 if pat.search(code):
                     offenders.append("%s:%d: %s" % (name, n, line.strip()))
     assert offenders == []
+
+
+def test_scripts_read_shape_key_curves_through_compat():
+    """The tests and tools that run inside Blender reach the Key's curves through compat.py too:
+    Action.fcurves is gone in 5.0 and shows only the first slot on 4.4-4.5."""
+    root = os.path.dirname(os.path.dirname(ADDON))
+    pat = re.compile(r"\baction\.fcurves\b")
+    offenders = []
+    for top in ("tests", "native/tools", "tools", "examples"):
+        for folder, _dirs, files in os.walk(os.path.join(root, top)):
+            for name in sorted(files):
+                if not name.endswith((".py", ".sh")):
+                    continue
+                path = os.path.join(folder, name)
+                with open(path, encoding="utf-8") as f:
+                    for n, line in enumerate(f, 1):
+                        if pat.search(line.split("#")[0]):
+                            offenders.append("%s:%d: %s" % (os.path.relpath(path, root), n, line.strip()))
+    assert offenders == []

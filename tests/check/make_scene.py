@@ -21,6 +21,10 @@ import sys
 
 import bpy
 
+# the add-on's compat.py, alone: the Key's curves through its slot on every Blender version
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "addon", "mien"))
+import compat  # noqa: E402
+
 kind, out = sys.argv[sys.argv.index("--") + 1:][:2]
 
 
@@ -38,7 +42,7 @@ def keys(obj, shape, points, interpolation="LINEAR"):
     for frame, value in points:
         kb.value = value
         kb.keyframe_insert("value", frame=frame)
-    fc = obj.data.shape_keys.animation_data.action.fcurves.find('key_blocks["%s"].value' % shape)
+    fc = compat.shape_key_fcurve(obj.data.shape_keys, shape)
     for kp in fc.keyframe_points:
         kp.interpolation = interpolation
     return fc
@@ -82,7 +86,7 @@ elif kind == "easing":
 elif kind == "bezier_take":
     path = os.path.join(os.environ["MIEN_SHARED_DIR"], "data", "livelinkface", "facial_30fps.blend")
     bpy.ops.wm.open_mainfile(filepath=path, load_ui=False, use_scripts=False)
-    for fc in bpy.data.objects["LLF_Face"].data.shape_keys.animation_data.action.fcurves:
+    for fc in compat.key_fcurves(bpy.data.objects["LLF_Face"].data.shape_keys):
         for kp in fc.keyframe_points:
             kp.interpolation = "BEZIER"
             kp.handle_left_type = kp.handle_right_type = "AUTO"
@@ -99,7 +103,7 @@ elif kind == "excerpt":
     path = os.path.join(os.environ["MIEN_SHARED_DIR"], "data", "livelinkface", "facial_30fps.blend")
     bpy.ops.wm.open_mainfile(filepath=path, load_ui=False, use_scripts=False)
     obj = bpy.data.objects["LLF_Face"]
-    for fc in obj.data.shape_keys.animation_data.action.fcurves:
+    for fc in compat.key_fcurves(obj.data.shape_keys):
         for kp in reversed(list(fc.keyframe_points)):
             if kp.co[0] > 120:
                 fc.keyframe_points.remove(kp, fast=True)

@@ -5,16 +5,21 @@
 # leaves the allowed interval further than the record says. Prints one summary line; exits 1 on
 # the first mismatch.
 import json
+import os
 import sys
 
 import bpy
+
+# the add-on's compat.py, alone: the Key's curves through its slot on every Blender version
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "addon", "mien"))
+import compat  # noqa: E402
 
 scene, report = sys.argv[sys.argv.index("--") + 1:][:2]
 bpy.ops.wm.open_mainfile(filepath=scene, load_ui=False, use_scripts=False)
 with open(report, encoding="utf-8") as f:
     entry = json.load(f)["inputs"][0]
 obj = bpy.data.objects[entry["object"]]
-curves = {fc.data_path: fc for fc in obj.data.shape_keys.animation_data.action.fcurves}
+curves = {fc.data_path: fc for fc in compat.key_fcurves(obj.data.shape_keys)}
 checked = 0
 worst_value = worst_frame = 0.0
 for v in entry["violations"]:

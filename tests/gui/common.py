@@ -21,7 +21,7 @@ SHOTS = os.environ.get("MIEN_SCREENSHOTS") or os.path.join(
     os.environ.get("TMPDIR", "/tmp"), "mien-screenshots")
 
 import mien  # noqa: E402
-from mien import engine, runtime  # noqa: E402
+from mien import compat, engine, runtime  # noqa: E402
 from conftest import keys  # noqa: E402,F401  (the headless suite's reader; the tests import it from here)
 
 if not hasattr(bpy.types.Scene, "mien"):
@@ -347,7 +347,7 @@ def view_all(win, area):
 
 def all_keys(obj):
     out = {}
-    for fc in obj.data.shape_keys.animation_data.action.fcurves:
+    for fc in compat.key_fcurves(obj.data.shape_keys):
         n = len(fc.keyframe_points)
         co = array.array("f", bytes(8 * n))
         hl = array.array("f", bytes(8 * n))

@@ -83,7 +83,7 @@ def scenario(res):
     frame = int(v.frames.split(",")[0])
     res.check(scene.frame_current == frame, "the row jumped to frame %d (%d)" % (frame, scene.frame_current))
     sel = []
-    for fc in O().data.shape_keys.animation_data.action.fcurves:
+    for fc in common.compat.key_fcurves(O().data.shape_keys):
         for k in fc.keyframe_points:
             if k.select_control_point:
                 sel.append((fc.data_path.split('"')[1], round(k.co[0], 3), round(k.co[1], 4)))

@@ -118,7 +118,7 @@ def scenario(res):
     with bpy.context.temp_override(window=win, area=area, region=reg):
         bpy.ops.action.view_all()
     yield 0.5
-    for fc in O().data.shape_keys.animation_data.action.fcurves:
+    for fc in common.compat.key_fcurves(O().data.shape_keys):
         for kp in fc.keyframe_points:
             kp.select_control_point = (fc.data_path == 'key_blocks["JawOpen"].value' and kp.co[0] == 10) or \
                 (fc.data_path == 'key_blocks["Smile"].value' and kp.co[0] == 30)

@@ -45,7 +45,7 @@ def scenario(res):
     ev(win, 'LEFTMOUSE', 'PRESS', x, y)
     ev(win, 'LEFTMOUSE', 'RELEASE', x, y)
     yield 0.4
-    fc = O().data.shape_keys.animation_data.action.fcurves.find('key_blocks["JawOpen"].value')
+    fc = common.compat.find_fcurve(O().data.shape_keys, 'key_blocks["JawOpen"].value')
     sel = [k.select_control_point for k in fc.keyframe_points]
     res.check(sel == [False, True, False, False], "click selected the key at frame 10 (%s)" % sel)
     ev(win, 'G', 'PRESS', x, y, unicode='g')
@@ -140,7 +140,7 @@ def scenario(res):
 
     # ---- 2. a drag with no acceptable repair
     s = common.runtime.get_session()
-    fc = O().data.shape_keys.animation_data.action.fcurves.find('key_blocks["JawOpen"].value')
+    fc = common.compat.find_fcurve(O().data.shape_keys, 'key_blocks["JawOpen"].value')
     for i, kp in enumerate(fc.keyframe_points):
         kp.select_control_point = (i == 1)
     r1 = bpy.ops.mien.add_local_constraint('EXEC_DEFAULT', True, kind='VALUE_RANGE', lo=0.19999, hi=0.20001,

@@ -32,7 +32,7 @@ def O():
 
 
 def fc_of(ch):
-    return O().data.shape_keys.animation_data.action.fcurves.find('key_blocks["%s"].value' % ch)
+    return common.compat.find_fcurve(O().data.shape_keys, 'key_blocks["%s"].value' % ch)
 
 
 def click(win, x, y, shift=False):

@@ -112,7 +112,7 @@ def scenario(res):
         screenshot(win, "insert_slider_not_found.png")
         return
     x, y = found
-    paths_before = sorted(fc.data_path for fc in O().data.shape_keys.animation_data.action.fcurves)
+    paths_before = sorted(fc.data_path for fc in common.compat.key_fcurves(O().data.shape_keys))
     smile_before = keys(O(), "Smile")
 
     # ---- A. type 0.6 at frame 15, press I over the slider
@@ -129,7 +129,7 @@ def scenario(res):
     res.check(approx(k, [(1, 0.0), (10, 0.3), (15, 0.6), (20, 0.3), (60, 0.0)]),
               "A: its neighbours were repaired to 0.3 and the rest kept (%s)" % k)
     res.check(keys(O(), "Smile") == smile_before, "A: the other channel is untouched")
-    paths = sorted(fc.data_path for fc in O().data.shape_keys.animation_data.action.fcurves)
+    paths = sorted(fc.data_path for fc in common.compat.key_fcurves(O().data.shape_keys))
     res.check(paths == paths_before and O().animation_data is None,
               "A: no other F-curve got the key (%s; object animation %s)" % (paths, O().animation_data))
     s = common.runtime.get_session()

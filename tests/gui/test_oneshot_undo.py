@@ -77,7 +77,7 @@ def scenario(res):
 
     # ---- C. a value typed into the active key (the sidebar field sets co_ui)
     before_c = all_keys(O())
-    fc = O().data.shape_keys.animation_data.action.fcurves.find('key_blocks["JawOpen"].value')
+    fc = common.compat.find_fcurve(O().data.shape_keys, 'key_blocks["JawOpen"].value')
     for i, kp in enumerate(fc.keyframe_points):
         kp.select_control_point = (i == 1)
     # 20 is held at <= 0.3 by the blocked key at 60, so 15 stays <= 0.6 and 10 <= 0.9
