@@ -18,7 +18,7 @@ else()
             --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/run.py)
   set_tests_properties(blender.headless PROPERTIES
     LABELS blender TIMEOUT 900
-    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>;TMPDIR=${_scratch}/headless/tmp;BLENDER_USER_CONFIG=${_scratch}/headless/config;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>;TMPDIR=${_scratch}/headless/tmp;BLENDER_USER_CONFIG=${_scratch}/headless/config;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR};MIEN_HEADLESS_SUMMARY=${_scratch}/headless/summary.txt")
 
   if(MIEN_XVFB_RUN)
     file(GLOB _gui_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gui/test_*.py)
@@ -37,6 +37,25 @@ else()
     message(STATUS "xvfb-run not found: the real-window (gui) tests are not registered")
   endif()
 endif()
+
+# The headless suite on each bpy build of bpy/versions.txt (Blender as a Python module, run by
+# its own venv's Python: run.py imports bpy, then pytest in-process). Label: the bpy label.
+include(${CMAKE_CURRENT_SOURCE_DIR}/bpy/bpy.cmake)
+foreach(label ${MIEN_BPY_LABELS})
+  if(NOT MIEN_BPY_${label}_FOUND)
+    mien_bpy_missing_test(blender.headless.${label} ${label})
+    continue()
+  endif()
+  set(_s ${CMAKE_CURRENT_BINARY_DIR}/scratch/headless-${label})
+  foreach(d tmp config)
+    file(MAKE_DIRECTORY ${_s}/${d})
+  endforeach()
+  add_test(NAME blender.headless.${label}
+    COMMAND ${MIEN_BPY_${label}_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/blender/run.py)
+  set_tests_properties(blender.headless.${label} PROPERTIES
+    LABELS "blender;bpy;${label}" TIMEOUT 900
+    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>;TMPDIR=${_s}/tmp;BLENDER_USER_CONFIG=${_s}/config;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR};MIEN_HEADLESS_SUMMARY=${_s}/summary.txt")
+endforeach()
 
 # helper C's tests of the native checker live in tests/check/
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/check/CMakeLists.txt)

@@ -17,7 +17,7 @@ mien_deps() {
     return 0
   fi
   mien_log "dependencies (tools/install-deps.sh)"
-  bash "$MIEN_ROOT/tools/install-deps.sh"
+  MIEN_BUILD_DIR="$MIEN_BUILD_DIR" bash "$MIEN_ROOT/tools/install-deps.sh"
 }
 
 # mien_configure BUILD_DIR [cmake -D options...]

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package Mien needs to build, test and run its demo.
+# Installs every Debian 12 package Mien needs to build, test and run its demo, then the bpy
+# builds the suites also run on (tools/install-bpy.sh, from PyPI, into $MIEN_BUILD_DIR/bpy).
 # Safe to run again: apt-get skips what is already there; nothing is fetched when all is present.
 set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 packages=(
   build-essential cmake ninja-build pkg-config git
@@ -24,13 +26,16 @@ for p in "${packages[@]}"; do
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
-fi
-if [ "$(id -u)" -ne 0 ]; then
+elif [ "$(id -u)" -ne 0 ]; then
   echo "install-deps: missing packages: ${missing[*]}; run as root or install them with apt-get" >&2
   exit 1
+else
+  echo "install-deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-echo "install-deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-apt-get update -qq
-apt-get install -y -qq --no-install-recommends "${missing[@]}"
+
+# A bpy that cannot be installed is reported here and fails its tests in ctest; the rest of
+# the run goes on.
+bash "$ROOT/tools/install-bpy.sh" "${MIEN_BUILD_DIR:-$ROOT/build}" || true

@@ -5,8 +5,9 @@
 #  2. a sanitizer build (AddressSanitizer + UndefinedBehaviorSanitizer) of the engine in
 #     build-asan/ and its native tests, through ctest
 #  3. the main build in build/ (engine, mien-check, native tests and benchmarks, the add-on)
-#     and every suite through ctest: native tests, headless Blender tests, real-window tests
-#     under Xvfb. ctest's summary closes the output.
+#     and every suite through ctest: native tests, headless Blender tests (on Debian's Blender
+#     and on each bpy of tests/bpy/versions.txt), real-window tests under Xvfb; then how many
+#     headless tests passed per Blender version.
 # Safe to run again: each build folder is reused and only what changed is rebuilt.
 #   MIEN_BUILD_DIR, MIEN_ASAN_BUILD_DIR  build folders (default build/ and build-asan/)
 #   MIEN_JOBS                            parallel jobs for building and for ctest (default: cores)
@@ -67,7 +68,18 @@ if [ "$asan_rc" != 0 ]; then
 fi
 mien_log "all suites (ctest in $MIEN_BUILD_DIR); total so far $(mien_elapsed "$start")"
 rc=0
+scratch="$MIEN_BUILD_DIR/tests/scratch"
+rm -f "$scratch"/headless*/summary.txt
 ctest --test-dir "$MIEN_BUILD_DIR" --output-on-failure --no-tests=error -j "$MIEN_JOBS" || rc=$?
+# The headless suite per Blender version (tests/blender/run.py writes each line).
+mien_log "headless Blender tests per version"
+for d in "$scratch/headless" $(awk '/^bpy/ { print "'"$scratch"'/headless-" $1 }' "$MIEN_ROOT/tests/bpy/versions.txt"); do
+  if [ -s "$d/summary.txt" ]; then
+    cat "$d/summary.txt"
+  else
+    echo "${d##*/}: did not run (see its ctest output above)"
+  fi
+done
 [ "$rc" = 0 ] && rc=$asan_rc
 [ "$rc" = 0 ] && [ "$warnings" != 0 ] && rc=3
 exit "$rc"

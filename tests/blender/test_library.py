@@ -31,7 +31,11 @@ def run_blender(env_lib):
     env["MIEN_LIBRARY"] = env_lib
     with tempfile.NamedTemporaryFile("w", suffix=".py", delete=False) as f:
         f.write(PROBE % ADDON)
-    p = subprocess.run([bpy.app.binary_path, "-b", "--factory-startup", "--python", f.name],
+    # bpy as a Python module has no Blender executable (binary_path is empty): its launcher
+    # runs the probe in this Python, with Blender's command line
+    blender = ([bpy.app.binary_path] if bpy.app.binary_path
+               else [sys.executable, os.path.join(os.path.dirname(ADDON), "tools", "bpy_blender.py")])
+    p = subprocess.run(blender + ["-b", "--factory-startup", "--python", f.name],
                        env=env, capture_output=True, text=True, timeout=120)
     return p.returncode, p.stdout + p.stderr
 
