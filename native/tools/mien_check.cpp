@@ -314,7 +314,7 @@ int run_blender(const std::vector<std::string>& args, const std::vector<std::str
     int rc = posix_spawnp(&pid, args.front().c_str(), &actions, nullptr, argv.data(), envp.data());
     posix_spawn_file_actions_destroy(&actions);
     if (rc != 0)
-        throw InputError(fmt::format("cannot run Blender '{}': {} (install Blender or set $MIEN_BLENDER)", args.front(),
+        throw InputError(fmt::format("cannot run Blender '{}': {} (install Blender, pass --blender PATH or set $MIEN_BLENDER)", args.front(),
                                      std::strerror(rc)));
     int status = 0;
     while (waitpid(pid, &status, 0) < 0) {
@@ -325,12 +325,10 @@ int run_blender(const std::vector<std::string>& args, const std::vector<std::str
 
 // Runs one Blender for all .blend inputs; returns each input's export (or error).
 std::map<std::string, Export> export_blends(const std::vector<std::string>& paths, const std::optional<std::string>& object,
-                                          int samples_per_frame) {
+                                          int samples_per_frame, const std::string& blender) {
     std::map<std::string, Export> out;
     if (paths.empty()) return out;
     fs::path script = find_export_script();
-    std::string blender = "blender";
-    if (const char* env = std::getenv("MIEN_BLENDER"); env && *env) blender = env;
 
     const char* tmp_env = std::getenv("TMPDIR");
     std::string tmpl = fmt::format("{}/mien-check-XXXXXX", tmp_env && *tmp_env ? tmp_env : "/tmp");
@@ -752,6 +750,10 @@ int main(int argc, char** argv) {
     app.add_option("--samples-per-frame", samples_per_frame,
                    "curve samples per frame between Bezier (non-linear) keys of a .blend (default 4)")
         ->check(CLI::Range(1, 100));
+    std::optional<std::string> blender_option;
+    app.add_option("--blender", blender_option,
+                   "the Blender that reads .blend inputs: a path, or a name looked up on PATH (default: "
+                   "$MIEN_BLENDER, else blender)");
     app.add_flag("--all", all, "list every violation in the summary, not the first 5 per requirement");
     app.add_flag("--timings", timings.on, "print how long each phase took (stderr)");
     try {
@@ -763,6 +765,25 @@ int main(int argc, char** argv) {
     } catch (const CLI::ParseError& e) {
         fmt::print(stderr, "mien-check: {}\nRun with --help for usage.\n", e.what());
         return 2;
+    }
+
+    std::string blender = "blender";
+    if (const char* env = std::getenv("MIEN_BLENDER"); env && *env) blender = env;
+    if (blender_option) {
+        // Checked before anything runs: a wrong --blender is the caller's mistake, not the
+        // .blend's, and would otherwise surface as an error per input.
+        if (blender_option->empty() || !resolve_executable(*blender_option)) {
+            std::error_code ec;
+            const bool has_slash = blender_option->find('/') != std::string::npos;
+            const char* why = blender_option->empty()               ? "it is empty"
+                              : !has_slash                          ? "not found on PATH"
+                              : !fs::exists(*blender_option, ec)    ? "no such file"
+                              : !fs::is_regular_file(*blender_option, ec) ? "not a file"
+                                                                    : "not executable";
+            fmt::print(stderr, "mien-check: error: --blender '{}': {}\n", *blender_option, why);
+            return 2;
+        }
+        blender = *blender_option;
     }
 
     // Requirement files are shared by every input: an unreadable one is reported once.
@@ -787,7 +808,7 @@ int main(int argc, char** argv) {
     std::string blender_error;
     try {
         timings.mark("start");
-        exports = export_blends(blends, object, samples_per_frame);
+        exports = export_blends(blends, object, samples_per_frame, blender);
         if (!blends.empty()) timings.mark("Blender export");
     } catch (const InputError& e) {
         blender_error = e.what();

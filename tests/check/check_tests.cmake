@@ -11,3 +11,19 @@ foreach(group CsvTests BadInputTests BlendTests)
     TIMEOUT 600)
 endforeach()
 set_tests_properties(check.mien_check.BlendTests check.mien_check.BadInputTests PROPERTIES LABELS "check;blender")
+
+# mien-check on .blend files read by each bpy build (tests/bpy/versions.txt) through its
+# launcher, and the Check tests' scenes made there too.
+include(${PROJECT_SOURCE_DIR}/tests/bpy/bpy.cmake)
+foreach(label ${MIEN_BPY_LABELS})
+  if(NOT MIEN_BPY_${label}_FOUND)
+    mien_bpy_missing_test(check.mien_check.BlendTests.${label} ${label})
+    continue()
+  endif()
+  add_test(NAME check.mien_check.BlendTests.${label}
+           COMMAND Python3::Interpreter ${MIEN_CHECK_TEST_SCRIPT} BpyBlendTests)
+  set_tests_properties(check.mien_check.BlendTests.${label} PROPERTIES
+    ENVIRONMENT "MIEN_CHECK=$<TARGET_FILE:mien-check>;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR};MIEN_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared;MIEN_BUILD_DIR=${CMAKE_BINARY_DIR};MIEN_CMAKE=${CMAKE_COMMAND};MIEN_BLENDER=${MIEN_BPY_${label}_BLENDER}"
+    LABELS "check;blender;bpy;${label}"
+    TIMEOUT 600)
+endforeach()

@@ -217,6 +217,18 @@ class BadInputTests(Scratch):
         self.expect_bad([os.path.join(DATA, "facial_30fps.blend"), *r], "MIEN_BLENDER_EXPORT",
                         env={"MIEN_BLENDER_EXPORT": self.path("missing.py")})
 
+    def test_a_wrong_blender_option_exits_2_before_anything_runs(self):
+        blend = os.path.join(DATA, "facial_30fps.blend")
+        r = ["--requirements", REQS]
+        plain = self.write("not_executable", "#!/bin/sh\n")
+        for value, why in ((self.path("no/blender"), "no such file"), ("no-such-blender-here", "not found on PATH"),
+                           (self.tmp, "not a file"), (plain, "not executable"), ("", "it is empty")):
+            stderr = self.expect_bad([blend, *r, "--blender", value], "--blender '%s': %s" % (value, why))
+            self.assertNotIn("LLF_Face", stderr)
+        # --blender wins over $MIEN_BLENDER
+        self.expect_bad([blend, *r, "--blender", self.path("no/blender")], "no such file",
+                        env={"MIEN_BLENDER": BLENDER})
+
     def test_several_animated_objects_need_object(self):
         two = self.make_scene("two")
         # The example set names channels this scene lacks: that is bad requirements for it.
@@ -410,6 +422,24 @@ class BlendTests(Scratch):
         self.assertIn("Blender started as usual", stderr)
         self.assertEqual(counts(report["inputs"][0]["violations"]), EXPECTED["facial"])
 
+    def test_blender_option_chooses_the_blender(self):
+        # A Blender that notes each start, then runs the real one: --blender starts it, over a
+        # $MIEN_BLENDER that cannot run, and the report is the usual one.
+        real = shutil.which(BLENDER)
+        self.assertTrue(real, "no Blender: " + BLENDER)
+        log = self.path("started.log")
+        os.makedirs(self.path("studio"))
+        wrapper = self.write("studio/blender-x", '#!/bin/sh\necho started >> "%s"\nexec "%s" "$@"\n'
+                             % (log, os.path.realpath(real)))
+        os.chmod(wrapper, 0o755)
+        blend = os.path.join(DATA, "facial_30fps.blend")
+        rc, report, stdout, stderr = self.report(blend, extra=("--blender", wrapper),
+                                                 env={"MIEN_BLENDER": self.path("nonexistent/blender")})
+        self.assertEqual(rc, 1, stdout + stderr)
+        self.assertEqual(counts(report["inputs"][0]["violations"]), EXPECTED["facial"])
+        with open(log) as f:
+            self.assertIn("started", f.read())
+
     def test_blend_output_is_stable(self):
         blend = os.path.join(DATA, "apfel_30fps.blend")
         first = run(blend, "--requirements", REQS, "--json", self.path("a.json"), "--all")
@@ -418,6 +448,14 @@ class BlendTests(Scratch):
         self.assertEqual(first, second)
         with open(self.path("a.json"), "rb") as a, open(self.path("b.json"), "rb") as b:
             self.assertEqual(a.read(), b.read())
+
+class BpyBlendTests(BlendTests):
+    """BlendTests with a bpy build's launcher as $MIEN_BLENDER (check_tests.cmake), leaving out
+    the short start: that is how mien-check starts a Blender executable whose scripts folder lies
+    beside it (BLENDER_SYSTEM_SCRIPTS), and bpy has none; the launcher gets a usual start."""
+    test_short_blender_start_gives_identical_reports = None
+    test_short_start_that_fails_falls_back_to_a_usual_start = None
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)
