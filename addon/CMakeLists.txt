@@ -76,3 +76,20 @@ if(BLENDER_EXECUTABLE)
     LABELS "demo;blender" TIMEOUT 900 RUN_SERIAL TRUE
     ENVIRONMENT "MIEN_SKIP_DEPS=1;MIEN_BUILD_DIR=${CMAKE_BINARY_DIR};MIEN_DEMO_OUT=${_demo}/out;BLENDER_USER_SCRIPTS=${_demo}/scripts;BLENDER_USER_CONFIG=${_demo}/config;TMPDIR=${_demo}/tmp")
 endif()
+
+# The same demo on each bpy build (tests/bpy/versions.txt), through its launcher.
+include(${PROJECT_SOURCE_DIR}/tests/bpy/bpy.cmake)
+foreach(label ${MIEN_BPY_LABELS})
+  if(NOT MIEN_BPY_${label}_FOUND)
+    mien_bpy_missing_test(demo.end_to_end.${label} ${label})
+    continue()
+  endif()
+  set(_demo ${CMAKE_BINARY_DIR}/demo-test-${label})
+  foreach(d scripts config tmp)
+    file(MAKE_DIRECTORY ${_demo}/${d})
+  endforeach()
+  add_test(NAME demo.end_to_end.${label} COMMAND bash ${PROJECT_SOURCE_DIR}/tools/demo.sh)
+  set_tests_properties(demo.end_to_end.${label} PROPERTIES
+    LABELS "demo;blender;bpy;${label}" TIMEOUT 900 PROCESSORS 2 RESOURCE_LOCK mien_build_tree
+    ENVIRONMENT "MIEN_SKIP_DEPS=1;MIEN_BUILD_DIR=${CMAKE_BINARY_DIR};MIEN_BLENDER=${MIEN_BPY_${label}_BLENDER};MIEN_DEMO_OUT=${_demo}/out;BLENDER_USER_SCRIPTS=${_demo}/scripts;BLENDER_USER_CONFIG=${_demo}/config;TMPDIR=${_demo}/tmp")
+endforeach()

@@ -17,9 +17,12 @@
 #   MIEN_BUILD_DIR  build folder (default build/);  MIEN_DEMO_OUT  output folder
 #   BLENDER_USER_SCRIPTS  where Blender's user add-ons are (Blender's own variable: the add-on is
 #                   installed there instead of ~/.config/blender/VERSION/scripts)
+#   MIEN_BLENDER    the Blender to run (default: blender on PATH, Debian's); a bpy build through
+#                   its launcher, e.g. MIEN_BLENDER=build/bpy/bpy53/blender (tools/install-bpy.sh)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 out="${MIEN_DEMO_OUT:-$MIEN_BUILD_DIR/demo}"
+blender="${MIEN_BLENDER:-blender}"
 start=$(mien_now)
 
 mien_deps
@@ -36,14 +39,16 @@ if cmake --build "$MIEN_BUILD_DIR" --target help | grep -q '^mien-check:'; then
 fi
 mien_build "$MIEN_BUILD_DIR" "${targets[@]}"
 
-mien_log "install the add-on into Blender"
-mien_build "$MIEN_BUILD_DIR" install-blender-addon
+mien_log "install the add-on into Blender ($blender)"
+# what the install-blender-addon target does, with the chosen Blender
+"$blender" -b --factory-startup --python-exit-code 1 --python "$MIEN_ROOT/tools/install_blender_addon.py" \
+  -- "$MIEN_BUILD_DIR/stage/share/mien/addon/mien"
 
 mien_log "demo scene (examples/demo/demo.py) -> $out"
 mkdir -p "$out"
 ( cd "$out" && rm -f mien_demo.blend mien_demo.blend1 check_report.json check_report.txt \
     mien-check.json mien-check.txt face_smile.png curves.png demo_summary.json )
-blender -b --factory-startup --python-exit-code 1 \
+"$blender" -b --factory-startup --python-exit-code 1 \
   --python "$MIEN_ROOT/examples/demo/demo.py" -- --out "$out" --repo "$MIEN_ROOT"
 
 mien_check="$MIEN_BUILD_DIR/native/tools/mien-check"
@@ -51,7 +56,7 @@ if [ -x "$mien_check" ]; then
   # The pipeline command on the saved scene. repertoire.toml is left out: its expression-scope
   # requirement needs the expression library, which mien-check does not load.
   mien_log "mien-check on the saved scene (exit 0: every requirement holds)"
-  "$mien_check" "$out/mien_demo.blend" \
+  "$mien_check" "$out/mien_demo.blend" --blender "$blender" \
     -r "$MIEN_ROOT/examples/requirements/arkit-physical.toml" \
     -r "$MIEN_ROOT/examples/requirements/storyboard.toml" \
     --json "$out/mien-check.json" | tee "$out/mien-check.txt"

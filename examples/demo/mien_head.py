@@ -520,8 +520,10 @@ def _material(bpy, name, colour, rough):
     if bsdf is not None:
         bsdf.inputs["Base Color"].default_value = (*colour, 1.0)
         bsdf.inputs["Roughness"].default_value = rough
-        if name == "skin":
-            bsdf.inputs["Subsurface"].default_value = 0.0
+        # the subsurface weight, "Subsurface" before Blender 4.0
+        sss = bsdf.inputs.get("Subsurface Weight") or bsdf.inputs.get("Subsurface")
+        if name == "skin" and sss is not None:
+            sss.default_value = 0.0
     return mat
 
 
@@ -543,6 +545,7 @@ def build_head(name="MienHead", collection=None):
     for key in ARKIT_52:
         kb = obj.shape_key_add(name=key, from_mix=False)
         kb.slider_min, kb.slider_max = 0.0, 1.0
+        kb.value = 0.0  # neutral until animated (Blender 5.x gives a new shape key 1.0)
         kb.data.foreach_set("co", shapes[key].astype(np.float32).ravel())
     mesh.shape_keys.name = name + "Key"
     return obj

@@ -3,7 +3,9 @@
 # interpreter), _BLENDER (the launcher standing in for Blender's executable) and _FOUND.
 # mien_bpy_missing_test(NAME LABEL) registers a test that fails, saying how to install it: a
 # bpy that is not there fails the run instead of passing by absence.
-include_guard(GLOBAL)
+include_guard(DIRECTORY)
+get_property(_bpy_reported GLOBAL PROPERTY MIEN_BPY_REPORTED)
+set_property(GLOBAL PROPERTY MIEN_BPY_REPORTED TRUE)
 file(STRINGS ${PROJECT_SOURCE_DIR}/tests/bpy/versions.txt _bpy_lines REGEX "^bpy")
 set(MIEN_BPY_LABELS "")
 foreach(line ${_bpy_lines})
@@ -19,8 +21,10 @@ foreach(line ${_bpy_lines})
     set(MIEN_BPY_${label}_FOUND TRUE)
   else()
     set(MIEN_BPY_${label}_FOUND FALSE)
-    message(STATUS "bpy ${version} (${label}) is not installed in ${dir}: its tests are registered "
-                   "to fail; install it with tools/install-bpy.sh (tools/install-deps.sh runs it)")
+    if(NOT _bpy_reported)
+      message(STATUS "bpy ${version} (${label}) is not installed in ${dir}: its tests are registered "
+                     "to fail; install it with tools/install-bpy.sh (tools/install-deps.sh runs it)")
+    endif()
   endif()
 endforeach()
 
