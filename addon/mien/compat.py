@@ -275,7 +275,10 @@ def overlay_size(shader, primitive, size):
             shader.uniform_float("viewportSize", gpu.state.viewport_get()[2:])
             shader.uniform_float("lineWidth", size)
         elif primitive == "POINTS":
+            # the shader's size reaches gl_PointSize only with program point size on (else 1 px)
+            gpu.state.program_point_size_set(True)
             shader.uniform_float("size", size)
+            return lambda: gpu.state.program_point_size_set(False)
         return lambda: None
     if primitive == "LINES" and size != 1.0:
         gpu.state.line_width_set(size)

@@ -20,6 +20,10 @@ if not hasattr(bpy.types.Scene, "mien"):
 # Slotted actions exist from Blender 4.4: their tests are collected there only (the count of
 # tests run per Blender version, which tools/test.sh prints, shows it).
 collect_ignore = [] if compat.SLOTTED else ["test_slots.py"]
+# Drawing needs a GPU context, which a background Blender has only through gpu.init() (5.x).
+import gpu  # noqa: E402
+if not hasattr(gpu, "init"):
+    collect_ignore.append("test_overlay_gpu.py")
 
 
 # Requirement texts several suites load: set "face" of the physical source, one rule each.
