@@ -61,3 +61,31 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/check/CMakeLists.txt)
   add_subdirectory(check)
 endif()
+
+# The extension zip installed through Blender's own operator into each bpy build (4.2+, fresh
+# scratch user folders), enabled, its library loaded, one enforced edit. The zip and the target
+# that builds it:
+set(MIEN_EXTENSION_TEST_ZIP ${CMAKE_BINARY_DIR}/mien-${PROJECT_VERSION}.zip)
+set(MIEN_EXTENSION_TEST_ZIP_TARGET mien-addon-zip)
+add_test(NAME extension.zip
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target ${MIEN_EXTENSION_TEST_ZIP_TARGET})
+# builds in this tree, as demo.sh does: never two at once
+set_tests_properties(extension.zip PROPERTIES
+  LABELS "extension" FIXTURES_SETUP mien_extension_zip RESOURCE_LOCK mien_build_tree)
+foreach(label ${MIEN_BPY_LABELS})
+  if(NOT MIEN_BPY_${label}_FOUND)
+    mien_bpy_missing_test(extension.install.${label} ${label})
+    continue()
+  endif()
+  set(_s ${CMAKE_CURRENT_BINARY_DIR}/scratch/extension-${label})
+  foreach(d config scripts extensions tmp)
+    file(MAKE_DIRECTORY ${_s}/${d})
+  endforeach()
+  add_test(NAME extension.install.${label}
+    COMMAND ${MIEN_BPY_${label}_BLENDER} -b --python-exit-code 1
+            --python ${CMAKE_CURRENT_SOURCE_DIR}/extension/test_install.py -- ${MIEN_EXTENSION_TEST_ZIP})
+  set_tests_properties(extension.install.${label} PROPERTIES
+    LABELS "extension;blender;bpy;${label}" TIMEOUT 300
+    FIXTURES_REQUIRED mien_extension_zip RESOURCE_LOCK mien_build_tree
+    ENVIRONMENT "BLENDER_USER_CONFIG=${_s}/config;BLENDER_USER_SCRIPTS=${_s}/scripts;BLENDER_USER_EXTENSIONS=${_s}/extensions;TMPDIR=${_s}/tmp")
+endforeach()
