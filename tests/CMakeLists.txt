@@ -18,7 +18,7 @@ else()
             --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/run.py)
   set_tests_properties(blender.headless PROPERTIES
     LABELS blender TIMEOUT 900
-    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>;TMPDIR=${_scratch}/headless/tmp;BLENDER_USER_CONFIG=${_scratch}/headless/config;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>;TMPDIR=${_scratch}/headless/tmp;BLENDER_USER_CONFIG=${_scratch}/headless/config;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR};MIEN_HEADLESS_SUMMARY=${_scratch}/headless/summary.txt")
 
   if(MIEN_XVFB_RUN)
     file(GLOB _gui_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gui/test_*.py)
@@ -38,7 +38,54 @@ else()
   endif()
 endif()
 
+# The headless suite on each bpy build of bpy/versions.txt (Blender as a Python module, run by
+# its own venv's Python: run.py imports bpy, then pytest in-process). Label: the bpy label.
+include(${CMAKE_CURRENT_SOURCE_DIR}/bpy/bpy.cmake)
+foreach(label ${MIEN_BPY_LABELS})
+  if(NOT MIEN_BPY_${label}_FOUND)
+    mien_bpy_missing_test(blender.headless.${label} ${label})
+    continue()
+  endif()
+  set(_s ${CMAKE_CURRENT_BINARY_DIR}/scratch/headless-${label})
+  foreach(d tmp config)
+    file(MAKE_DIRECTORY ${_s}/${d})
+  endforeach()
+  add_test(NAME blender.headless.${label}
+    COMMAND ${MIEN_BPY_${label}_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/blender/run.py)
+  set_tests_properties(blender.headless.${label} PROPERTIES
+    LABELS "blender;bpy;${label}" TIMEOUT 900
+    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>;TMPDIR=${_s}/tmp;BLENDER_USER_CONFIG=${_s}/config;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR};MIEN_HEADLESS_SUMMARY=${_s}/summary.txt")
+endforeach()
+
 # helper C's tests of the native checker live in tests/check/
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/check/CMakeLists.txt)
   add_subdirectory(check)
 endif()
+
+# The extension zip installed through Blender's own operator into each bpy build (4.2+, fresh
+# scratch user folders), enabled, its library loaded, one enforced edit. The zip and the target
+# that builds it:
+set(MIEN_EXTENSION_TEST_ZIP ${CMAKE_BINARY_DIR}/mien-${PROJECT_VERSION}.zip)
+set(MIEN_EXTENSION_TEST_ZIP_TARGET mien-addon-zip)
+add_test(NAME extension.zip
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target ${MIEN_EXTENSION_TEST_ZIP_TARGET})
+# builds in this tree, as demo.sh does: never two at once
+set_tests_properties(extension.zip PROPERTIES
+  LABELS "extension" FIXTURES_SETUP mien_extension_zip RESOURCE_LOCK mien_build_tree)
+foreach(label ${MIEN_BPY_LABELS})
+  if(NOT MIEN_BPY_${label}_FOUND)
+    mien_bpy_missing_test(extension.install.${label} ${label})
+    continue()
+  endif()
+  set(_s ${CMAKE_CURRENT_BINARY_DIR}/scratch/extension-${label})
+  foreach(d config scripts extensions tmp)
+    file(MAKE_DIRECTORY ${_s}/${d})
+  endforeach()
+  add_test(NAME extension.install.${label}
+    COMMAND ${MIEN_BPY_${label}_BLENDER} -b --python-exit-code 1
+            --python ${CMAKE_CURRENT_SOURCE_DIR}/extension/test_install.py -- ${MIEN_EXTENSION_TEST_ZIP})
+  set_tests_properties(extension.install.${label} PROPERTIES
+    LABELS "extension;blender;bpy;${label}" TIMEOUT 300
+    FIXTURES_REQUIRED mien_extension_zip RESOURCE_LOCK mien_build_tree
+    ENVIRONMENT "BLENDER_USER_CONFIG=${_s}/config;BLENDER_USER_SCRIPTS=${_s}/scripts;BLENDER_USER_EXTENSIONS=${_s}/extensions;TMPDIR=${_s}/tmp")
+endforeach()
