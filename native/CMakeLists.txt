@@ -1,8 +1,12 @@
 # libmien: the engine. Knows nothing of Blender; its only door is include/mien/mien.h.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
-find_package(fmt REQUIRED)
-find_package(nlohmann_json 3.10 REQUIRED)
+if(MIEN_PORTABLE_BUILD)
+  include(${PROJECT_SOURCE_DIR}/cmake/PortableDeps.cmake)
+else()
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(TOMLPLUSPLUS REQUIRED IMPORTED_TARGET tomlplusplus)
+  find_package(fmt REQUIRED)
+  find_package(nlohmann_json 3.10 REQUIRED)
+endif()
 
 set(MIEN_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 set(MIEN_SANITIZER_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
@@ -40,16 +44,39 @@ add_library(mien SHARED)
 target_link_libraries(mien PRIVATE mien_core_objects mien_engine_objects)
 target_include_directories(mien PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 set_target_properties(mien PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 1)
-# The add-on loads the library into Blender's process: keep the C++ runtime private to it.
-target_link_options(mien PRIVATE -static-libstdc++ -static-libgcc -Wl,--no-undefined)
+if(MIEN_PORTABLE_BUILD)
+  # zig links its libc++ and libunwind statically on every target. The file gets the name the
+  # add-on looks for on its platform, copied into dist/ for packaging.
+  if(WIN32)
+    set_target_properties(mien PROPERTIES PREFIX "" IMPORT_PREFIX "")
+  endif()
+  set(MIEN_DIST_DIR ${CMAKE_BINARY_DIR}/dist)
+  add_custom_command(TARGET mien POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:mien> ${MIEN_DIST_DIR}/$<TARGET_FILE_PREFIX:mien>mien$<TARGET_FILE_SUFFIX:mien>
+    VERBATIM)
+  if(NOT APPLE)
+    target_link_options(mien PRIVATE -Wl,--no-undefined)
+  endif()
+else()
+  # The add-on loads the library into Blender's process: keep the C++ runtime private to it.
+  target_link_options(mien PRIVATE -static-libstdc++ -static-libgcc -Wl,--no-undefined)
+endif()
 
 add_subdirectory(tests)
-if(MIEN_BUILD_BENCHMARKS)
+if(MIEN_PORTABLE_BUILD AND WIN32)
+  # Loads mien.dll at run time and calls it, as the add-on does (tests/packaging/): not
+  # linked to the library.
+  enable_language(C)
+  add_executable(mien_dll_load_test ${PROJECT_SOURCE_DIR}/tests/packaging/dll_load_test.c)
+  target_include_directories(mien_dll_load_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  add_dependencies(mien_dll_load_test mien)
+endif()
+if(MIEN_BUILD_BENCHMARKS AND NOT MIEN_PORTABLE_BUILD)
   add_subdirectory(bench)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)
   add_subdirectory(tools)
 endif()
-if(MIEN_BUILD_FUZZERS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+if(MIEN_BUILD_FUZZERS AND NOT MIEN_PORTABLE_BUILD AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
   add_subdirectory(fuzz)
 endif()

@@ -1,5 +1,9 @@
-find_package(GTest REQUIRED)
-include(GoogleTest)
+if(MIEN_PORTABLE_BUILD)
+  mien_portable_googletest()
+else()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
 
 # One test binary per area so that areas build and fail separately.
 foreach(area core requirements check)
@@ -14,6 +18,10 @@ foreach(area core requirements check)
     target_include_directories(mien_${area}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(mien_${area}_tests PRIVATE
       MIEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MIEN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+    if(MIEN_PORTABLE_BUILD)
+      # Run on the target by the development build's ctest (tests/packaging/), not listed here.
+      continue()
+    endif()
     # Labelled "native.<area>": ctest -L takes a regular expression, so `-L native` selects
     # every area (the sanitizer run takes these) and `-L check` everything about checking.
     # One label, because gtest_discover_tests flattens a list of them into separate words.

@@ -1,5 +1,7 @@
 # mien-check: the command-line checker (issue 5). Added by native/CMakeLists.txt.
-find_package(CLI11 REQUIRED)
+if(NOT MIEN_PORTABLE_BUILD)
+  find_package(CLI11 REQUIRED)
+endif()
 
 add_executable(mien-check mien_check.cpp)
 target_link_libraries(mien-check PRIVATE mien_engine CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
@@ -12,6 +14,10 @@ install(TARGETS mien-check RUNTIME DESTINATION bin)
 install(FILES mien_check_export.py DESTINATION share/mien)
 
 # Command tests (tests/check/): run the built binary on the real captures.
-if(EXISTS ${PROJECT_SOURCE_DIR}/tests/check/check_tests.cmake)
+if(MIEN_PORTABLE_BUILD)
+  add_custom_command(TARGET mien-check POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:mien-check> ${MIEN_DIST_DIR}/$<TARGET_FILE_NAME:mien-check>
+    VERBATIM)
+elseif(EXISTS ${PROJECT_SOURCE_DIR}/tests/check/check_tests.cmake)
   include(${PROJECT_SOURCE_DIR}/tests/check/check_tests.cmake)
 endif()

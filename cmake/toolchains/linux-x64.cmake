@@ -1,0 +1,5 @@
+# Linux x86-64 on Blender's glibc baseline (2.28): libc++ and libunwind linked in statically.
+set(CMAKE_SYSTEM_NAME Linux)
+set(CMAKE_SYSTEM_PROCESSOR x86_64)
+set(MIEN_ZIG_TARGET x86_64-linux-gnu.2.28)
+include(${CMAKE_CURRENT_LIST_DIR}/zig.cmake)
