@@ -16,6 +16,10 @@ packages=(
   python3-pytest python3-numpy python3-matplotlib python3-kiwisolver
   imagemagick                                   # screenshots to look at
   tesseract-ocr tesseract-ocr-eng               # real-window tests read the panel (OCR)
+  python3-venv                                  # release builds: zig from PyPI (ziglang) in a venv
+  googletest                                    # GoogleTest's sources, built for Windows
+  llvm                                          # packaging check: llvm-readobj/-nm/-objdump (ELF, PE, Mach-O)
+  wine64                                        # the Windows build's tests run under wine
 )
 
 missing=()

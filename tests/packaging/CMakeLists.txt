@@ -1,0 +1,76 @@
+# The release builds (cmake/ReleaseBuilds.cmake), checked as they ship:
+#   packaging.*  each platform's library and mien-check read with llvm's tools
+#                (check_binaries.py): allowed libraries, glibc 2.28, every mien_* exported
+#   windows.*    the Windows build run under wine64: the native test suites and a C program
+#                that loads mien.dll the way the add-on does
+# The macOS libraries cannot run here: they are built and link-checked only.
+# Every test needs the fixture "mien_release": the test release.build runs the four release
+# builds and packs the extension zips first.
+include(${PROJECT_SOURCE_DIR}/cmake/SystemPytest.cmake)
+set(_header ${PROJECT_SOURCE_DIR}/native/include/mien/mien.h)
+set(_check ${CMAKE_CURRENT_SOURCE_DIR}/check_binaries.py)
+
+# The release builds compile in parallel themselves: the test takes both cores.
+add_test(NAME release.build
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target mien-extension-zips)
+set_tests_properties(release.build PROPERTIES
+  LABELS packaging TIMEOUT 3600 PROCESSORS 2 FIXTURES_SETUP mien_release)
+
+foreach(platform ${MIEN_RELEASE_PLATFORMS})
+  mien_release_library(_library ${platform})
+  set(_args --platform ${platform} --header ${_header} --library ${_library})
+  if(platform STREQUAL "linux-x64")
+    list(APPEND _args --executable ${MIEN_RELEASE_DIR}/${platform}/dist/mien-check)
+  elseif(platform STREQUAL "windows-x64")
+    list(APPEND _args --executable ${MIEN_RELEASE_DIR}/${platform}/dist/mien-check.exe)
+  endif()
+  add_test(NAME packaging.${platform} COMMAND ${MIEN_SYSTEM_PYTHON} ${_check} ${_args})
+  set_tests_properties(packaging.${platform} PROPERTIES
+    LABELS packaging TIMEOUT 120 FIXTURES_REQUIRED mien_release)
+endforeach()
+
+# The check itself fails where it should: on this machine's development build (Debian's
+# shared fmt and toml++, glibc 2.36), on a library of another architecture, on a file that
+# exports nothing.
+mien_system_pytest(packaging.check_fails_on_bad_binaries
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_check_binaries.py
+  LABEL packaging FIXTURES mien_release
+  ENVIRONMENT MIEN_DEV_LIBRARY=$<TARGET_FILE:mien> MIEN_RELEASE_DIR=${MIEN_RELEASE_DIR}
+              MIEN_HEADER=${_header})
+mien_system_pytest(packaging.extension_zips ${CMAKE_CURRENT_SOURCE_DIR}/test_extension_zips.py
+  LABEL packaging FIXTURES mien_release
+  ENVIRONMENT MIEN_ZIP_DIR=${CMAKE_BINARY_DIR} MIEN_PROJECT_VERSION=${PROJECT_VERSION}
+              MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR})
+
+# Windows under wine. Debian's wine64 package installs its loader outside PATH.
+find_program(MIEN_WINE64 NAMES wine64 PATHS /usr/lib/wine NO_CACHE)
+if(NOT MIEN_WINE64)
+  message(WARNING "wine64 not found (Debian's wine64, tools/install-deps.sh): the windows "
+                  "tests are registered to fail until it is installed")
+  set(MIEN_WINE64 wine64-is-not-installed)
+endif()
+set(_wine_prefix ${CMAKE_BINARY_DIR}/wine-prefix)
+set(_wine_env "WINEPREFIX=${_wine_prefix};WINEDEBUG=-all;WINEDLLOVERRIDES=mscoree,mshtml=")
+set(_windows ${MIEN_RELEASE_DIR}/windows-x64)
+# A fresh prefix takes wine a while to set up; done once, before the tests start wine in parallel.
+add_test(NAME windows.wine_prefix COMMAND ${MIEN_WINE64} wineboot --init)
+set_tests_properties(windows.wine_prefix PROPERTIES
+  LABELS windows TIMEOUT 600 FIXTURES_SETUP wine_prefix ENVIRONMENT "${_wine_env}")
+
+foreach(area core requirements check)
+  add_test(NAME windows.native.${area}
+    COMMAND ${MIEN_WINE64} ${_windows}/native/tests/mien_${area}_tests.exe
+    WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  set_tests_properties(windows.native.${area} PROPERTIES
+    LABELS windows TIMEOUT 900 FIXTURES_REQUIRED "mien_release;wine_prefix"
+    ENVIRONMENT "${_wine_env}")
+endforeach()
+
+# Z: is wine's drive for the Unix root: the program gets Windows paths, as the add-on would.
+add_test(NAME windows.dll_load
+  COMMAND ${MIEN_WINE64} ${_windows}/native/mien_dll_load_test.exe Z:${_windows}/dist/mien.dll
+          Z:${CMAKE_CURRENT_SOURCE_DIR}/dll_load_test.toml
+  WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(windows.dll_load PROPERTIES
+  LABELS windows TIMEOUT 300 FIXTURES_REQUIRED "mien_release;wine_prefix"
+  ENVIRONMENT "${_wine_env}" FAIL_REGULAR_EXPRESSION "FAIL")
