@@ -3,18 +3,29 @@
 
 Independent of bpy: this module can be imported by any Python 3.10+. Every C function of the
 header is declared here with its exact signature. Failing calls raise MienError, carrying the
-status and mien_last_error(). The library is looked up at $MIEN_LIBRARY, then in the add-on's
-``lib/`` folder; load() never raises: when the library is missing or of the wrong ABI version,
-``load_error()`` says what is wrong and how to fix it.
+status and mien_last_error(). native_library finds the library ($MIEN_LIBRARY, the add-on's
+``lib/`` folder, the extension's user folder) and checks it; load() never raises: when no
+library fits, ``load_error()`` names each file tried, why it failed and how to fix it.
 """
 
 import array
 import ctypes
 import json
 import os
-import sys
 from ctypes import (POINTER, byref, c_char_p, c_double, c_int32, c_int64, c_uint32,
                     c_uint64, c_void_p)
+
+if __package__:
+    from . import native_library
+else:
+    # Loaded as a file of its own, without the add-on package (native/bench/kiwi_compare.py):
+    # its sibling module by path.
+    import importlib.util as _importlib_util
+    _spec = _importlib_util.spec_from_file_location(
+        "mien_native_library", os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                            "native_library.py"))
+    native_library = _importlib_util.module_from_spec(_spec)
+    _spec.loader.exec_module(native_library)
 
 ABI_VERSION = 1  # MIEN_ABI_VERSION this binding was written against
 
@@ -185,17 +196,14 @@ _library_path = ""
 
 def addon_library_path():
     """Where the add-on carries its own copy of the library."""
-    name = {"win32": "mien.dll", "darwin": "libmien.dylib"}.get(sys.platform, "libmien.so")
-    return os.path.join(os.path.dirname(os.path.abspath(__file__)), "lib", name)
+    return os.path.join(os.path.dirname(os.path.abspath(__file__)), "lib",
+                        native_library.library_file_name())
 
 
 def candidate_paths():
-    paths = []
-    env = os.environ.get("MIEN_LIBRARY", "").strip()
-    if env:
-        paths.append(env)
-    paths.append(addon_library_path())
-    return paths
+    """The files load() tries, in order (native_library.candidate_paths says which)."""
+    return [p for p, _ in native_library.candidate_paths(
+        os.path.dirname(os.path.abspath(__file__)), __package__)]
 
 
 def load(path=None):
@@ -204,52 +212,22 @@ def load(path=None):
     if _lib is not None and path is None:
         return True
     _lib = None
-    tried = []
-    paths = [path] if path else candidate_paths()
-    for p in paths:
-        if not os.path.isfile(p):
-            tried.append("%s (no such file)" % p)
-            continue
-        try:
-            lib = ctypes.CDLL(p)
-        except OSError as e:
-            tried.append("%s (cannot be loaded: %s)" % (p, e))
-            continue
-        try:
-            version = lib.mien_abi_version
-        except AttributeError:
-            tried.append("%s (not libmien: no mien_abi_version)" % p)
-            continue
-        version.restype = c_uint32
-        version.argtypes = []
-        v = int(version())
-        if v != ABI_VERSION:
-            tried.append("%s (ABI version %d, this add-on needs %d: install the add-on and "
-                         "library from the same build)" % (p, v, ABI_VERSION))
-            continue
-        missing = []
-        for name, (restype, argtypes) in _SIGNATURES.items():
-            try:
-                fn = getattr(lib, name)
-            except AttributeError:
-                missing.append(name)
-                continue
-            fn.restype = restype
-            fn.argtypes = argtypes
-        if missing:
-            tried.append("%s (missing functions: %s)" % (p, ", ".join(missing)))
-            continue
-        _lib = lib
-        _library_path = p
-        _load_error = _load_tried = ""
-        return True
-    _load_tried = "libmien could not be loaded; tried " + "; ".join(tried)
-    _load_error = (_load_tried +
-                   ". Fix: build it (cmake --build BUILD --target mien) and copy libmien.so "
-                   "into the add-on's lib/ folder (%s), or set MIEN_LIBRARY to its path before "
-                   "starting Blender, then press Reload Library in the Mien panel."
-                   % os.path.dirname(addon_library_path()))
-    return False
+    try:
+        _lib, _library_path = native_library.load_first(
+            [path] if path else candidate_paths(), ABI_VERSION, _SIGNATURES)
+    except native_library.LoadFailure as e:
+        tag = native_library.platform_tag() or "this platform"
+        _load_tried = str(e)
+        _load_error = (_load_tried +
+                       ". Fix: install the Mien extension built for %s (mien-VERSION-%s.zip), or "
+                       "build libmien (cmake --build BUILD --target mien) and copy %s into the "
+                       "add-on's lib/ folder (%s), or set MIEN_LIBRARY to its path before "
+                       "starting Blender; then press Reload Library in the Mien panel."
+                       % (tag, tag, native_library.library_file_name(),
+                          os.path.dirname(addon_library_path())))
+        return False
+    _load_error = _load_tried = ""
+    return True
 
 
 def unload():
