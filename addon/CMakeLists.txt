@@ -76,3 +76,24 @@ if(BLENDER_EXECUTABLE)
     LABELS "demo;blender" TIMEOUT 900 RUN_SERIAL TRUE
     ENVIRONMENT "MIEN_SKIP_DEPS=1;MIEN_BUILD_DIR=${CMAKE_BINARY_DIR};MIEN_DEMO_OUT=${_demo}/out;BLENDER_USER_SCRIPTS=${_demo}/scripts;BLENDER_USER_CONFIG=${_demo}/config;TMPDIR=${_demo}/tmp")
 endif()
+
+# Blender extensions (4.2+), one zip per platform, each with only its own library (from the
+# release builds, cmake/ReleaseBuilds.cmake) and a manifest naming only its platform:
+#   cmake --build BUILD --target mien-extension-zips
+#        BUILD/mien-<version>-linux-x64.zip, -windows-x64, -macos-arm64, -macos-x64
+# Get Extensions > Install from Disk on 4.2+, or `blender --command extension install-file`.
+set(_zips)
+foreach(platform ${MIEN_RELEASE_PLATFORMS})
+  mien_release_library(_library ${platform})
+  get_filename_component(_library_name ${_library} NAME)
+  set(_zip ${CMAKE_BINARY_DIR}/mien-${PROJECT_VERSION}-${platform}.zip)
+  list(APPEND _zips COMMAND ${CMAKE_COMMAND} -DADDON_DIR=${CMAKE_CURRENT_SOURCE_DIR}/mien
+       -DEXPRESSIONS_DIR=${PROJECT_SOURCE_DIR}/expressions -DLIBRARY=${_library}
+       -DLIBRARY_NAME=${_library_name} -DPLATFORM=${platform}
+       -DSTAGE=${CMAKE_BINARY_DIR}/extension-stage/${platform} -DZIP=${_zip}
+       -P ${PROJECT_SOURCE_DIR}/cmake/ExtensionZip.cmake)
+endforeach()
+add_custom_target(mien-extension-zips ${_zips}
+  COMMENT "Packing the extension zips mien-${PROJECT_VERSION}-<platform>.zip"
+  VERBATIM)
+add_dependencies(mien-extension-zips mien-release-builds)
