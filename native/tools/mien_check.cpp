@@ -8,11 +8,18 @@
 // (unreadable file, bad requirements, unknown object, Blender failed); always with a message.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#ifdef _WIN32
+#define WIN32_LEAN_AND_MEAN
+#define NOMINMAX
+#define NOGDI
+#include <windows.h>
+#else
 #include <fcntl.h>
 #include <malloc.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#endif
 
 #include <algorithm>
 #include <bit>
@@ -41,7 +48,14 @@
 #include "core/error.hpp"
 #include "mien/mien.h"
 
+#ifdef _WIN32
+// run_blender returns Blender's exit code itself on Windows, where there are no signals.
+#define WIFSIGNALED(status) false
+#define WTERMSIG(status) 0
+#define WEXITSTATUS(status) (status)
+#else
 extern char** environ;
+#endif
 
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
@@ -286,6 +300,71 @@ bool make_short_start_scripts(const fs::path& system_scripts, const fs::path& di
     return static_cast<bool>(out);
 }
 
+#ifdef _WIN32
+// One argument of a Windows command line, quoted the way CommandLineToArgvW splits it again.
+std::string quote_argument(const std::string& arg) {
+    if (!arg.empty() && arg.find_first_of(" \t\n\v\"") == std::string::npos) return arg;
+    std::string out = "\"";
+    size_t backslashes = 0;
+    for (char c : arg) {
+        if (c == '\\') {
+            ++backslashes;
+            continue;
+        }
+        out.append(c == '"' ? 2 * backslashes + 1 : backslashes, '\\');
+        backslashes = 0;
+        out += c;
+    }
+    out.append(2 * backslashes, '\\');
+    return out + "\"";
+}
+
+// Runs Blender with `args`, stdout and stderr into `log`; `extra_env` ("NAME=value") added to
+// the environment it inherits. Returns Blender's exit code.
+int run_blender(const std::vector<std::string>& args, const std::vector<std::string>& extra_env, const fs::path& log) {
+    std::string command;
+    for (const auto& a : args) command += (command.empty() ? "" : " ") + quote_argument(a);
+    SECURITY_ATTRIBUTES inherit{sizeof(SECURITY_ATTRIBUTES), nullptr, TRUE};
+    HANDLE out = CreateFileA(log.string().c_str(), GENERIC_WRITE, FILE_SHARE_READ, &inherit, CREATE_ALWAYS,
+                             FILE_ATTRIBUTE_NORMAL, nullptr);
+    HANDLE in = CreateFileA("NUL", GENERIC_READ, FILE_SHARE_READ | FILE_SHARE_WRITE, &inherit, OPEN_EXISTING,
+                            FILE_ATTRIBUTE_NORMAL, nullptr);
+    if (out == INVALID_HANDLE_VALUE || in == INVALID_HANDLE_VALUE) {
+        if (out != INVALID_HANDLE_VALUE) CloseHandle(out);
+        if (in != INVALID_HANDLE_VALUE) CloseHandle(in);
+        throw InputError(fmt::format("cannot write Blender's log {}: Windows error {}", log.string(), GetLastError()));
+    }
+    // The child inherits this process's environment; the extra variables are set around its start.
+    std::vector<std::pair<std::string, std::optional<std::string>>> saved;
+    for (const auto& e : extra_env) {
+        std::string name = e.substr(0, e.find('='));
+        const char* old = std::getenv(name.c_str());
+        saved.emplace_back(name, old ? std::optional<std::string>(old) : std::nullopt);
+        SetEnvironmentVariableA(name.c_str(), e.substr(name.size() + 1).c_str());
+    }
+    STARTUPINFOA startup{};
+    startup.cb = sizeof(startup);
+    startup.dwFlags = STARTF_USESTDHANDLES;
+    startup.hStdInput = in;
+    startup.hStdOutput = out;
+    startup.hStdError = out;
+    PROCESS_INFORMATION process{};
+    BOOL started = CreateProcessA(nullptr, command.data(), nullptr, nullptr, TRUE, 0, nullptr, nullptr, &startup, &process);
+    DWORD error = started ? 0 : GetLastError();
+    for (const auto& [name, value] : saved) SetEnvironmentVariableA(name.c_str(), value ? value->c_str() : nullptr);
+    CloseHandle(out);
+    CloseHandle(in);
+    if (!started)
+        throw InputError(fmt::format("cannot run Blender '{}': Windows error {} (install Blender or set $MIEN_BLENDER)",
+                                     args.front(), error));
+    WaitForSingleObject(process.hProcess, INFINITE);
+    DWORD code = 1;
+    GetExitCodeProcess(process.hProcess, &code);
+    CloseHandle(process.hProcess);
+    CloseHandle(process.hThread);
+    return static_cast<int>(code);
+}
+#else
 // Runs Blender with `args`, stdout and stderr into `log`; `extra_env` ("NAME=value") added to
 // this process's environment. Returns waitpid's status.
 int run_blender(const std::vector<std::string>& args, const std::vector<std::string>& extra_env, const fs::path& log) {
@@ -322,6 +401,7 @@ int run_blender(const std::vector<std::string>& args, const std::vector<std::str
     }
     return status;
 }
+#endif
 
 // Runs one Blender for all .blend inputs; returns each input's export (or error).
 std::map<std::string, Export> export_blends(const std::vector<std::string>& paths, const std::optional<std::string>& object,
@@ -688,6 +768,7 @@ json input_json(const InputResult& r) {
 // glibc.malloc.hugetlb tunable is set, which it reads only at process start: so mien-check
 // re-executes itself once with it set (about 1 ms), which makes building the model about 4x
 // faster here. The variable is put back as it was before Blender is started.
+#ifdef __GLIBC__
 static void use_huge_pages(char** argv) {
     if (std::getenv("MIEN_CHECK_TUNED")) {
         const char* original = std::getenv("MIEN_CHECK_TUNED");
@@ -710,14 +791,17 @@ static void use_huge_pages(char** argv) {
     if (tunables) setenv("GLIBC_TUNABLES", tunables, 1);
     else unsetenv("GLIBC_TUNABLES");
 }
+#endif
 
 int main(int argc, char** argv) {
+#ifdef __GLIBC__
     use_huge_pages(argv);
     // A take builds a few hundred thousand variables and constraints in growing vectors; keep
     // freed memory in the heap instead of returning it to the kernel and faulting it back in.
     mallopt(M_MMAP_THRESHOLD, 256 << 20);
     mallopt(M_TRIM_THRESHOLD, 512 << 20);
     mallopt(M_TOP_PAD, 64 << 20);
+#endif
     CLI::App app{"mien-check: check facial shape-key animation (Live Link Face .csv takes, Blender .blend scenes) "
                  "against Mien requirement files.\nExit status: 0 all requirements hold, 1 violations, 2 bad input."};
     std::vector<std::string> inputs;

@@ -93,7 +93,8 @@ int main(int argc, char **argv) {
     expect(ENTRY(mien_drag_update)(edit, &to_time, &to_value, 1, MIEN_DRAG_STOP_AT_BOUNDARY,
                                    &reached) == MIEN_OK,
            "mien_drag_update towards 1.0");
-    expect(reached > 0.0 && reached < 1.0, "the drag did not get all the way");
+    /* Each key stops at the edge of its own band, so the clamped move is made all the way. */
+    expect(reached == 1.0, "mien_drag_update reached the clamped target");
     expect(ENTRY(mien_edit_commit)(edit) == MIEN_OK, "mien_edit_commit");
 
     double got_times[3], got_values[3];
