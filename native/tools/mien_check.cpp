@@ -239,16 +239,27 @@ bool is_blender_scripts_dir(const fs::path& dir) {
 // The executable `name` resolves to (through $PATH when it has no slash), symlinks resolved.
 std::optional<fs::path> resolve_executable(const std::string& name) {
     std::error_code ec;
+#ifdef _WIN32
+    // No execute bit; PATH entries are separated by ';', and "blender" means blender.exe.
+    auto usable = [&](const fs::path& p) { return fs::is_regular_file(p, ec); };
+    const bool has_folder = name.find_first_of("/\\") != std::string::npos;
+    const char separator = ';';
+    const std::string file = fs::path(name).has_extension() ? name : name + ".exe";
+#else
     auto usable = [&](const fs::path& p) { return fs::is_regular_file(p, ec) && access(p.c_str(), X_OK) == 0; };
+    const bool has_folder = name.find('/') != std::string::npos;
+    const char separator = ':';
+    const std::string& file = name;
+#endif
     fs::path found;
-    if (name.find('/') != std::string::npos) {
-        if (usable(name)) found = name;
+    if (has_folder) {
+        if (usable(file)) found = file;
     } else if (const char* path = std::getenv("PATH")) {
         std::stringstream dirs(path);
         std::string dir;
-        while (std::getline(dirs, dir, ':'))
-            if (usable(fs::path(dir.empty() ? "." : dir) / name)) {
-                found = fs::path(dir.empty() ? "." : dir) / name;
+        while (std::getline(dirs, dir, separator))
+            if (usable(fs::path(dir.empty() ? "." : dir) / file)) {
+                found = fs::path(dir.empty() ? "." : dir) / file;
                 break;
             }
     }
