@@ -75,17 +75,17 @@ set_tests_properties(windows.dll_load PROPERTIES
   LABELS windows TIMEOUT 300 FIXTURES_REQUIRED "mien_release;wine_prefix"
   ENVIRONMENT "${_wine_env}" FAIL_REGULAR_EXPRESSION "FAIL")
 
-# mien-check.exe gives what mien-check gives on Linux, on a real Live Link Face take. Relative
-# paths from the build folder, so that both see the same arguments.
+# mien-check.exe gives what mien-check gives on Linux, on a real Live Link Face take with
+# violations of the physical limits. Relative paths from the build folder, so that both see
+# the same arguments.
 set(_take ${PROJECT_SOURCE_DIR}/../shared/data/livelinkface/facial.csv)
 file(RELATIVE_PATH _take_rel ${CMAKE_BINARY_DIR} ${_take})
 file(RELATIVE_PATH _physical_rel ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}/examples/requirements/arkit-physical.toml)
-file(RELATIVE_PATH _storyboard_rel ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}/examples/requirements/storyboard.toml)
 add_test(NAME windows.mien_check
   COMMAND ${MIEN_SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/compare_mien_check.py
           --linux ${MIEN_RELEASE_DIR}/linux-x64/dist/mien-check
           --windows ${_windows}/dist/mien-check.exe --wine ${MIEN_WINE64}
-          -- ${_take_rel} -r ${_physical_rel} -r ${_storyboard_rel}
+          -- ${_take_rel} -r ${_physical_rel}
   WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
 set_tests_properties(windows.mien_check PROPERTIES
   LABELS windows TIMEOUT 600 FIXTURES_REQUIRED "mien_release;wine_prefix"

@@ -1,7 +1,7 @@
 #include "check/bezier.hpp"
 
+#include <cfloat>
 #include <cmath>
-#include <limits>
 
 namespace mien {
 
@@ -15,14 +15,10 @@ struct Cubic {
     double at(double s) const { return c0 + s * (c1 + s * (c2 + s * c3)); }
 };
 
-// Blender's FLT_EPSILON, from <limits>: with the macOS headers of the cross build, <cfloat>
-// here leaves FLT_EPSILON undefined.
-constexpr double kFloatEpsilon = std::numeric_limits<float>::epsilon();
-
 // Blender returns the key's value when the key, both handles and the next key are level.
 bool flat(const BezierSegment& g) {
-    return std::fabs(g.y0 - g.y3) < kFloatEpsilon && std::fabs(g.y1 - g.y2) < kFloatEpsilon &&
-           std::fabs(g.y2 - g.y3) < kFloatEpsilon;
+    return std::fabs(g.y0 - g.y3) < FLT_EPSILON && std::fabs(g.y1 - g.y2) < FLT_EPSILON &&
+           std::fabs(g.y2 - g.y3) < FLT_EPSILON;
 }
 
 }  // namespace
