@@ -17,6 +17,7 @@ file(REMOVE_RECURSE "${STAGE}")
 file(COPY "${ADDON_DIR}/" DESTINATION "${STAGE}"
   PATTERN "__pycache__" EXCLUDE PATTERN "*.pyc" EXCLUDE PATTERN "lib" EXCLUDE)
 file(COPY "${EXPRESSIONS_DIR}/" DESTINATION "${STAGE}/expressions")
+file(MAKE_DIRECTORY "${STAGE}/lib")
 file(COPY_FILE "${LIBRARY}" "${STAGE}/lib/${LIBRARY_NAME}")
 
 # The manifest in the repository lists the development platform; each zip says its own.
