@@ -57,12 +57,13 @@ foreach(_tool cc c++ ar ranlib)
   endif()
 endforeach()
 
-# zig's macOS <math.h> includes <float.h> for INFINITY alone, and libc++'s <float.h> is
-# guarded: a later <cfloat> then leaves FLT_RADIX, FLT_EPSILON and the rest undefined (toml++
-# needs them). Included first, it defines them all.
+# zig's macOS <math.h> includes <float.h> asking only for INFINITY and NAN, and libc++'s
+# <float.h> is guarded: a later <cfloat> then leaves FLT_RADIX, FLT_EPSILON and the rest
+# undefined (toml++ needs them). clang's own header of those macros, included first, defines
+# them whatever comes after.
 if(CMAKE_SYSTEM_NAME STREQUAL "Darwin")
-  string(APPEND CMAKE_C_FLAGS_INIT " -include float.h")
-  string(APPEND CMAKE_CXX_FLAGS_INIT " -include float.h")
+  string(APPEND CMAKE_C_FLAGS_INIT " -include __float_float.h")
+  string(APPEND CMAKE_CXX_FLAGS_INIT " -include __float_float.h")
 endif()
 
 set(CMAKE_C_COMPILER "${_mien_wrappers}/zig-cc")
