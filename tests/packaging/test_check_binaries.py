@@ -1,6 +1,6 @@
 """check_binaries.py fails where it must, on real files: this machine's development build of
 libmien (Debian's shared fmt and toml++, glibc 2.36), a release library checked as another
-platform, and an executable checked as a library."""
+platform, and a program that only loads mien.dll checked as a library."""
 import os
 import subprocess
 import sys
@@ -56,9 +56,9 @@ def test_release_library_of_another_system(release):
     assert "is not an ELF file (it starts like PE)" in out, out
 
 
-def test_executable_exports_no_mien_function(release):
+def test_program_that_only_loads_the_dll_exports_nothing(release):
     rc, out = run_check("--platform", "windows-x64",
-                        "--library", os.path.join(release, "windows-x64", "dist", "mien-check.exe"))
+                        "--library", os.path.join(release, "windows-x64", "native", "mien_dll_load_test.exe"))
     assert rc == 1, out
     n = len(check_binaries.declared_functions(env_path("MIEN_HEADER")))
     assert n > 40  # the whole ABI, not a few names
