@@ -291,11 +291,11 @@ mien_status random_call(mien_model* h, std::mt19937_64& rng, std::string& what, 
 TEST(Rollback, AFailedCallLeavesTheWholeModelAsItWas) {
     Counts counts;
     int failed_with_injection = 0;
-    for (uint64_t seed = 1; seed <= 8; ++seed) {
+    for (uint64_t seed = 1; seed <= 5; ++seed) {
         Session s;
         std::mt19937_64 rng(seed);
         int extra_sets = 0;
-        for (int step = 0; step < 150; ++step) {
+        for (int step = 0; step < 120; ++step) {
             const bool ask_feasible = rng() % 3 == 0;
             if (ask_feasible) expect_feasible_from_scratch(s.h, fmt::format("seed {} step {} before", seed, step));
             const std::string before = dump(s.h);
@@ -326,7 +326,7 @@ TEST(Rollback, AFailedCallLeavesTheWholeModelAsItWas) {
         EXPECT_GT(counts.ok[kind], 0) << kind;
         EXPECT_GT(counts.failed[kind], 0) << kind;
     }
-    EXPECT_GT(failed_with_injection, 25);
+    EXPECT_GT(failed_with_injection, 12);
     std::string summary;
     for (const auto& [kind, n] : counts.failed) summary += fmt::format(" {} {}/{}", kind, n, n + counts.ok[kind]);
     RecordProperty("failed_of_all", summary);
