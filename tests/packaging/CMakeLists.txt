@@ -57,7 +57,7 @@ add_test(NAME windows.wine_prefix COMMAND ${MIEN_WINE64} wineboot --init)
 set_tests_properties(windows.wine_prefix PROPERTIES
   LABELS windows TIMEOUT 600 FIXTURES_SETUP wine_prefix ENVIRONMENT "${_wine_env}")
 
-foreach(area core requirements check)
+foreach(area core requirements check capi)
   add_test(NAME windows.native.${area}
     COMMAND ${MIEN_WINE64} ${_windows}/native/tests/mien_${area}_tests.exe
     WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
