@@ -6,7 +6,9 @@
 #     build-asan/ and its native tests, through ctest
 #  3. the main build in build/ (engine, mien-check, native tests and benchmarks, the add-on)
 #     and every suite through ctest: native tests, headless Blender tests, real-window tests
-#     under Xvfb. ctest's summary closes the output.
+#     under Xvfb, and the release builds (tools/build-release.sh: zig cross builds for Linux,
+#     Windows and macOS) with their packaging checks, the Windows tests under wine and the
+#     extension zips. ctest's summary closes the output.
 # Safe to run again: each build folder is reused and only what changed is rebuilt.
 #   MIEN_BUILD_DIR, MIEN_ASAN_BUILD_DIR  build folders (default build/ and build-asan/)
 #   MIEN_JOBS                            parallel jobs for building and for ctest (default: cores)
