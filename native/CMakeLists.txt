@@ -54,7 +54,10 @@ if(MIEN_PORTABLE_BUILD)
   add_custom_command(TARGET mien POST_BUILD
     COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:mien> ${MIEN_DIST_DIR}/$<TARGET_FILE_PREFIX:mien>mien$<TARGET_FILE_SUFFIX:mien>
     VERBATIM)
-  if(NOT APPLE)
+  if(APPLE)
+    # Loaded by its path; its install name must not carry this build folder.
+    set_target_properties(mien PROPERTIES INSTALL_NAME_DIR "@rpath" BUILD_WITH_INSTALL_NAME_DIR ON)
+  else()
     target_link_options(mien PRIVATE -Wl,--no-undefined)
   endif()
 else()

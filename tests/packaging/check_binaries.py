@@ -39,13 +39,16 @@ ALLOWED_LIBRARIES = {
 CASE_INSENSITIVE = {"windows-x64"}
 
 # The header bytes each platform's files start with and the architecture they must carry, as
-# llvm-readobj --file-headers names it.
+# the number llvm-readobj --file-headers prints in parentheses after its name (e_machine, PE
+# Machine, Mach-O CpuType), with the name for messages.
 EXPECTED_FORMAT = {
-    "linux-x64": ("ELF", "EM_X86_64"),
-    "windows-x64": ("PE", "IMAGE_FILE_MACHINE_AMD64"),
-    "macos-arm64": ("Mach-O", "CPU_TYPE_ARM64"),
-    "macos-x64": ("Mach-O", "CPU_TYPE_X86_64"),
+    "linux-x64": ("ELF", 0x3E, "x86_64"),
+    "windows-x64": ("PE", 0x8664, "x86_64"),
+    "macos-arm64": ("Mach-O", 0x100000C, "arm64"),
+    "macos-x64": ("Mach-O", 0x1000007, "x86_64"),
 }
+ARCHITECTURE_NAMES = {0x3E: "x86_64", 0xB7: "arm64", 0x8664: "x86_64", 0xAA64: "arm64",
+                      0x100000C: "arm64", 0x1000007: "x86_64"}
 
 
 class BadInput(Exception):
@@ -91,24 +94,29 @@ def file_format(path):
 
 
 def architecture(path, fmt):
+    """The machine number of the file's header, or None."""
     headers = run("llvm-readobj", "--file-headers", path)
-    key = {"ELF": r"^\s*Machine:\s*(\S+)", "PE": r"^\s*Machine:\s*(\S+)",
-           "Mach-O": r"^\s*CpuType:\s*(\S+)"}[fmt]
-    m = re.search(key, headers, flags=re.M)
-    return m.group(1) if m else "unknown"
+    key = {"ELF": "Machine", "PE": "Machine", "Mach-O": "CpuType"}[fmt]
+    m = re.search(r"^\s*%s:.*\((0x[0-9A-Fa-f]+)\)" % key, headers, flags=re.M)
+    return int(m.group(1), 16) if m else None
 
 
 def needed_libraries(path, fmt):
+    """(libraries needed, the file's own install name on Mach-O or None)."""
     if fmt == "ELF":
         out = run("llvm-readobj", "--needed-libs", path)
         block = re.search(r"NeededLibraries \[(.*?)\]", out, flags=re.S)
-        return block.group(1).split() if block else []
+        return (block.group(1).split() if block else []), None
     if fmt == "PE":
         out = run("llvm-readobj", "--coff-imports", path)
-        return sorted(set(re.findall(r"^\s*Name:\s*(\S+\.dll)\s*$", out, flags=re.M | re.I)))
+        return sorted(set(re.findall(r"^\s*Name:\s*(\S+\.dll)\s*$", out, flags=re.M | re.I))), None
     out = run("llvm-objdump", "--macho", "--dylibs-used", path)
     # The first line names the file itself; each dylib line is "\tPATH (compatibility ...)".
-    return [line.split(" (")[0].strip() for line in out.splitlines()[1:] if line.strip()]
+    used = [line.split(" (")[0].strip() for line in out.splitlines()[1:] if line.strip()]
+    # A library's own install name is listed too: it is not a dependency.
+    own = run("llvm-objdump", "--macho", "--dylib-id", path).splitlines()[1:]
+    own = own[0].strip() if own else None
+    return [u for u in used if u != own], own
 
 
 def glibc_versions(path):
@@ -142,17 +150,21 @@ def check(path, platform, is_library, functions):
     if not os.path.isfile(path):
         raise BadInput("%s: no such file" % path)
     problems = []
-    want_format, want_arch = EXPECTED_FORMAT[platform]
+    want_format, want_machine, want_arch = EXPECTED_FORMAT[platform]
     fmt = file_format(path)
     if fmt != want_format:
         article = "an" if want_format[0] in "AEIOU" else "a"
         return (["is not %s %s file (it starts like %s), so it is not a %s binary"
                  % (article, want_format, fmt, platform)], "")
-    arch = architecture(path, fmt)
-    if arch != want_arch:
+    machine = architecture(path, fmt)
+    if machine != want_machine:
+        arch = ARCHITECTURE_NAMES.get(machine, "machine %s" % (hex(machine) if machine is not None else "unknown"))
         problems.append("is built for %s, %s needs %s" % (arch, platform, want_arch))
 
-    needed = needed_libraries(path, fmt)
+    needed, install_name = needed_libraries(path, fmt)
+    if install_name and install_name.startswith("/") and not allowed(install_name, platform):
+        problems.append("has the install name %s, a path of the machine it was built on "
+                        "(@rpath/... is expected)" % install_name)
     for lib in needed:
         if not allowed(lib, platform):
             problems.append("needs %s, which is not among the libraries every %s system has "

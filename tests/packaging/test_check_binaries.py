@@ -46,7 +46,7 @@ def test_release_library_of_another_architecture(release):
     rc, out = run_check("--platform", "macos-x64",
                         "--library", os.path.join(release, "macos-arm64", "dist", "libmien.dylib"))
     assert rc == 1, out
-    assert "is built for CPU_TYPE_ARM64, macos-x64 needs CPU_TYPE_X86_64" in out, out
+    assert "is built for arm64, macos-x64 needs x86_64" in out, out
 
 
 def test_release_library_of_another_system(release):
