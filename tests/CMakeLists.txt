@@ -65,8 +65,8 @@ endif()
 # The extension zip installed through Blender's own operator into each bpy build (4.2+, fresh
 # scratch user folders), enabled, its library loaded, one enforced edit. The zip and the target
 # that builds it:
-set(MIEN_EXTENSION_TEST_ZIP ${CMAKE_BINARY_DIR}/mien-${PROJECT_VERSION}.zip)
-set(MIEN_EXTENSION_TEST_ZIP_TARGET mien-addon-zip)
+set(MIEN_EXTENSION_TEST_ZIP ${CMAKE_BINARY_DIR}/mien-${PROJECT_VERSION}-linux-x64.zip)
+set(MIEN_EXTENSION_TEST_ZIP_TARGET mien-extension-zips)
 add_test(NAME extension.zip
   COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target ${MIEN_EXTENSION_TEST_ZIP_TARGET})
 # builds in this tree, as demo.sh does: never two at once
