@@ -155,7 +155,8 @@ void BM_WithdrawPose(benchmark::State& state) {
 
 // 10,000 random cycles (insert, remove, a one-key change, a local constraint added and
 // removed), on a fresh take: the time per cycle of the last thousand against the first, and
-// the heap in use at the end against the start.
+// the heap in use at the end against after the first thousand (the first edits fill the
+// per-thread pools of scratch buffers, a few MB sized to the model, which are then reused).
 void BM_ManyCycles(benchmark::State& state) {
     const int n = static_cast<int>(state.range(0));
     for (auto _ : state) {
@@ -163,6 +164,7 @@ void BM_ManyCycles(benchmark::State& state) {
         auto take = make_take(n, &state);
         std::mt19937_64 rng(1);
         const size_t heap_start = heap_in_use();
+        size_t heap_warm = 0;
         std::vector<double> thousand;
         auto clock_start = std::chrono::steady_clock::now();
         state.ResumeTiming();
@@ -179,6 +181,7 @@ void BM_ManyCycles(benchmark::State& state) {
             mien_requirement_id local = -1;
             if (mien_local_add(take->m, "hold", MIEN_LOCAL_VALUE_RANGE, &cp, 1, 0, 1, &kLocal, &local) == MIEN_OK)
                 mien_requirement_remove(take->m, local);
+            if (cycle == 1000) heap_warm = heap_in_use();
             if (cycle % 1000 == 0) {
                 const auto now = std::chrono::steady_clock::now();
                 thousand.push_back(std::chrono::duration<double, std::milli>(now - clock_start).count());
@@ -189,8 +192,9 @@ void BM_ManyCycles(benchmark::State& state) {
         state.counters["first_1000_ms"] = thousand.front();
         state.counters["last_1000_ms"] = thousand.back();
         state.counters["last_over_first"] = thousand.back() / thousand.front();
-        state.counters["heap_growth_pct"] =
-            100.0 * (static_cast<double>(heap_in_use()) - static_cast<double>(heap_start)) / static_cast<double>(heap_start);
+        const auto end = static_cast<double>(heap_in_use());
+        state.counters["heap_mb_start"] = static_cast<double>(heap_start) / 1e6;
+        state.counters["heap_growth_pct"] = 100.0 * (end - static_cast<double>(heap_warm)) / static_cast<double>(heap_warm);
         take.reset();
         state.ResumeTiming();
     }
