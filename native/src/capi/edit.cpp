@@ -188,9 +188,7 @@ MIEN_API mien_status mien_cp_remove(mien_model* model, mien_cp_id cp, const mien
         Model& m = model_of(model);
         BlockingPolicy p = policy_of(policy);
         if (!m.valid_cp(cp)) fail(MIEN_ERROR_NOT_FOUND, fmt::format("no control point with id {}", cp));
-        for (size_t r = 0; r < m.requirement_slots(); ++r) {
-            const auto id = static_cast<RequirementId>(r);
-            if (!m.requirement_alive(id)) continue;
+        for (const RequirementId id : m.live_requirements()) {
             const Requirement& req = m.requirement(id);
             if (req.info.scope != Scope::Expression || req.tmpl.tuples != TupleKind::Fixed) continue;
             if (std::find(req.tmpl.cps.begin(), req.tmpl.cps.end(), cp) != req.tmpl.cps.end())

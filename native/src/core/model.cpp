@@ -216,7 +216,7 @@ void Model::erase_ordering(ChannelId c, int32_t position) {
 
 void Model::note_journal() {
     const size_t entries = journal_.added.size() + journal_.loosened.size();
-    if (entries <= vars_.size() + constraints_.size() + 1024) return;
+    if (entries <= (vars_.size() + constraints_.size()) / 8 + 4096) return;
     journal_.clear();
     journal_.overflowed = true;
 }
@@ -362,7 +362,8 @@ void Model::remove_cp(CpId id) {
     // alignment would put it right back.
     std::vector<CpId> partners;
     if (auto_align_ && !expanding_) {
-        for (size_t i = 0; i < requirements_.size(); ++i) {
+        for (const RequirementId live : live_requirements_) {
+            const auto i = static_cast<size_t>(live);
             const Requirement& r = requirements_[i];
             if (!requirement_alive_[i] || !r.posed || r.tmpl.tuples != TupleKind::Paired || !r.tmpl.align) continue;
             if (r.tuples.empty()) continue;
@@ -428,7 +429,8 @@ void Model::drop_broken_fixed_tuples() {
     // A fixed tuple (local constraints, an expression's action) is one requirement on those
     // CPs: once a constraint of it died with a CP, the rest goes too, and its dead ids (which
     // new constraints reuse) must not stay listed as its own.
-    for (auto& r : requirements_) {
+    for (const RequirementId live : live_requirements_) {
+        Requirement& r = requirements_[static_cast<size_t>(live)];
         if (r.tmpl.tuples != TupleKind::Fixed || r.tuples.empty()) continue;
         auto& map = r.tuples[0];
         for (auto it = map.begin(); it != map.end();) {
@@ -436,7 +438,7 @@ void Model::drop_broken_fixed_tuples() {
             for (ConstraintId k : it->second) dead = dead || !constraints_[k].alive;
             if (dead) {
                 for (ConstraintId k : it->second) remove_constraint(k);
-                it = erase_tuple(static_cast<RequirementId>(&r - requirements_.data()), 0, it);
+                it = erase_tuple(live, 0, it);
             } else {
                 ++it;
             }
@@ -447,7 +449,8 @@ void Model::drop_broken_fixed_tuples() {
 void Model::drop_dead_template_tuples(ChannelId c) {
     // The templates' tuples on a channel's dropped CPs: their constraints died, and their ids
     // are about to be reused by new constraints, which a later expansion would then remove.
-    for (size_t i = 0; i < requirements_.size(); ++i) {
+    for (const RequirementId live : live_requirements_) {
+        const auto i = static_cast<size_t>(live);
         const Template& t = requirements_[i].tmpl;
         if (!requirement_alive_[i] || t.tuples == TupleKind::Fixed || !template_covers(t, c)) continue;
         const size_t slot = t.tuples == TupleKind::Paired ? 0 : static_cast<size_t>(c) + 1;
@@ -617,6 +620,8 @@ RequirementId Model::add_requirement(RequirementInfo info, Template tmpl) {
     requirements_.push_back(std::move(r));
     requirement_alive_.push_back(true);
     RequirementId id = static_cast<RequirementId>(requirements_.size()) - 1;
+    live_requirements_.push_back(id);
+    if (changing()) on_undo([](Model& m) { m.live_requirements_.pop_back(); });
     expand(id);
     return id;
 }
@@ -624,8 +629,24 @@ RequirementId Model::add_requirement(RequirementInfo info, Template tmpl) {
 void Model::remove_requirement(RequirementId id) {
     if (!valid_requirement(id)) fail(MIEN_ERROR_NOT_FOUND, fmt::format("no requirement with id {}", id));
     retract(id);
-    if (logs_requirement(id)) on_undo([id](Model& m) { m.requirement_alive_[static_cast<size_t>(id)] = true; });
+    // The id stays taken (ids are never reused) but its template goes: a session that adds
+    // and removes thousands of local constraints keeps only their names.
+    Requirement& r = requirements_[static_cast<size_t>(id)];
+    if (logs_requirement(id)) {
+        auto old = std::make_shared<Template>(std::move(r.tmpl));
+        on_undo([id, old](Model& m) {
+            m.requirements_[static_cast<size_t>(id)].tmpl = std::move(*old);
+            m.requirement_alive_[static_cast<size_t>(id)] = true;
+        });
+    }
+    r.tmpl = Template{};
+    std::vector<Requirement::TupleMap>().swap(r.tuples);
     requirement_alive_[static_cast<size_t>(id)] = false;
+    const auto live = std::lower_bound(live_requirements_.begin(), live_requirements_.end(), id);
+    const auto position = live - live_requirements_.begin();
+    live_requirements_.erase(live);
+    if (changing())
+        on_undo([id, position](Model& m) { m.live_requirements_.insert(m.live_requirements_.begin() + position, id); });
 }
 
 void Model::set_auto_align(bool on) {
@@ -690,7 +711,8 @@ void Model::expand(RequirementId id) {
 }
 
 void Model::reexpand_templates_for(ChannelId c) {
-    for (size_t i = 0; i < requirements_.size(); ++i) {
+    for (const RequirementId live : live_requirements_) {
+        const auto i = static_cast<size_t>(live);
         if (!requirement_alive_[i] || !requirements_[i].posed) continue;
         const Template& t = requirements_[i].tmpl;
         if (t.tuples == TupleKind::Fixed) continue;  // fixed tuples do not follow insertions
@@ -870,7 +892,8 @@ void Model::reexpand_next_to(ChannelId c, CpId inserted, CpId removed, int32_t i
     const CpId before = index > 0 ? list[static_cast<size_t>(index - 1)] : -1;
     const CpId after = after_index < static_cast<int32_t>(list.size()) ? list[static_cast<size_t>(after_index)] : -1;
     const CpId key = inserted >= 0 ? inserted : removed;
-    for (size_t i = 0; i < requirements_.size(); ++i) {
+    for (const RequirementId live : live_requirements_) {
+        const auto i = static_cast<size_t>(live);
         if (!requirement_alive_[i] || !requirements_[i].posed) continue;
         const Template& t = requirements_[i].tmpl;
         if (t.tuples == TupleKind::Fixed || !template_covers(t, c)) continue;

@@ -141,6 +141,8 @@ public:
     const Requirement& requirement(RequirementId id) const { return requirements_[static_cast<size_t>(id)]; }
     size_t requirement_slots() const { return requirements_.size(); }
     bool requirement_alive(RequirementId id) const { return requirement_alive_[static_cast<size_t>(id)]; }
+    // The ids of the requirements not removed, ascending (removed ids keep their slot).
+    const std::vector<RequirementId>& live_requirements() const { return live_requirements_; }
     std::string requirement_label(RequirementId id) const;  // "name (source, set)"
     // The alive constraints generated from a requirement, in id order.
     std::vector<ConstraintId> constraints_of_requirement(RequirementId id) const;
@@ -159,9 +161,9 @@ public:
 
     // What changed in the constraint graph since Feasibility last looked: constraints added,
     // and variables of constraints removed or reused (whose intervals may widen). When it
-    // would hold more entries than the model has variables and constraints, replaying it would
-    // cost more than propagating from scratch: it is emptied and marked overflowed instead, so
-    // it never grows without bound when nobody reads it.
+    // would hold more entries than an eighth of the model's variables and constraints (and a
+    // few thousand), replaying it would cost about as much as propagating from scratch: it is
+    // emptied and marked overflowed instead, so it stays small when nobody reads it.
     struct Journal {
         std::vector<ConstraintId> added;
         std::vector<VarId> loosened;
@@ -251,6 +253,7 @@ private:
     std::vector<std::vector<ConstraintId>> ordering_;
     std::vector<Requirement> requirements_;
     std::vector<bool> requirement_alive_;
+    std::vector<RequirementId> live_requirements_;  // the alive ones, ascending
     bool auto_align_ = true;
     bool expanding_ = false;
     std::vector<ChannelId> changed_channels_;

@@ -113,6 +113,7 @@ std::string dump(mien_model* h) {
         for (const auto& t : tuples) o += t + "\n";
     }
     o += fmt::format("changed {}\n", fmt::join(m.changed_channels(), ","));
+    o += fmt::format("live requirements {}\n", fmt::join(m.live_requirements(), ","));
     for (auto* json : {mien_state_json, mien_requirements_json, mien_actions_json}) {
         const char* out = nullptr;
         EXPECT_EQ(json(h, &out), MIEN_OK) << mien_last_error();
