@@ -62,16 +62,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/check/CMakeLists.txt)
   add_subdirectory(check)
 endif()
 
-# The extension zip installed through Blender's own operator into each bpy build (4.2+, fresh
-# scratch user folders), enabled, its library loaded, one enforced edit. The zip and the target
-# that builds it:
+# The linux-x64 extension zip installed through Blender's own operator into each bpy build
+# (4.2+, fresh scratch user folders), enabled, its library loaded, one enforced edit. The zip
+# comes from the release builds (the fixture mien_release, tests/packaging/).
 set(MIEN_EXTENSION_TEST_ZIP ${CMAKE_BINARY_DIR}/mien-${PROJECT_VERSION}-linux-x64.zip)
-set(MIEN_EXTENSION_TEST_ZIP_TARGET mien-extension-zips)
-add_test(NAME extension.zip
-  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target ${MIEN_EXTENSION_TEST_ZIP_TARGET})
-# builds in this tree, as demo.sh does: never two at once
-set_tests_properties(extension.zip PROPERTIES
-  LABELS "extension" FIXTURES_SETUP mien_extension_zip RESOURCE_LOCK mien_build_tree)
 foreach(label ${MIEN_BPY_LABELS})
   if(NOT MIEN_BPY_${label}_FOUND)
     mien_bpy_missing_test(extension.install.${label} ${label})
@@ -86,6 +80,6 @@ foreach(label ${MIEN_BPY_LABELS})
             --python ${CMAKE_CURRENT_SOURCE_DIR}/extension/test_install.py -- ${MIEN_EXTENSION_TEST_ZIP})
   set_tests_properties(extension.install.${label} PROPERTIES
     LABELS "extension;blender;bpy;${label}" TIMEOUT 300
-    FIXTURES_REQUIRED mien_extension_zip RESOURCE_LOCK mien_build_tree
+    FIXTURES_REQUIRED mien_release
     ENVIRONMENT "BLENDER_USER_CONFIG=${_s}/config;BLENDER_USER_SCRIPTS=${_s}/scripts;BLENDER_USER_EXTENSIONS=${_s}/extensions;TMPDIR=${_s}/tmp")
 endforeach()
