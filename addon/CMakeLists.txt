@@ -99,18 +99,52 @@ endforeach()
 #   cmake --build BUILD --target mien-extension-zips
 #        BUILD/mien-<version>-linux-x64.zip, -windows-x64, -macos-arm64, -macos-x64
 # Get Extensions > Install from Disk on 4.2+, or `blender --command extension install-file`.
+# The same target packs BUILD/mien-<version>-all-platforms.zip: one folder mien/ with every
+# platform's library (both macOS ones in one universal libmien.dylib), for Blender 3.4-4.1's
+# Install Add-on, and taken by 4.2+'s Install from Disk too.
 set(_zips)
+set(_all_libraries)
+set(_all_names)
 foreach(platform ${MIEN_RELEASE_PLATFORMS})
   mien_release_library(_library ${platform})
   get_filename_component(_library_name ${_library} NAME)
   set(_zip ${CMAKE_BINARY_DIR}/mien-${PROJECT_VERSION}-${platform}.zip)
   list(APPEND _zips COMMAND ${CMAKE_COMMAND} -DADDON_DIR=${CMAKE_CURRENT_SOURCE_DIR}/mien
-       -DEXPRESSIONS_DIR=${PROJECT_SOURCE_DIR}/expressions -DLIBRARY=${_library}
-       -DLIBRARY_NAME=${_library_name} -DPLATFORM=${platform}
+       -DEXPRESSIONS_DIR=${PROJECT_SOURCE_DIR}/expressions -DLIBRARIES=${_library}
+       -DLIBRARY_NAMES=${_library_name} -DPLATFORMS=${platform}
        -DSTAGE=${CMAKE_BINARY_DIR}/extension-stage/${platform} -DZIP=${_zip}
        -P ${PROJECT_SOURCE_DIR}/cmake/ExtensionZip.cmake)
+  if(NOT platform MATCHES "^macos-")
+    list(APPEND _all_libraries ${_library})
+    list(APPEND _all_names ${_library_name})
+  endif()
 endforeach()
+
+find_program(MIEN_LLVM_LIPO NAMES llvm-lipo llvm-lipo-14 PATHS /usr/lib/llvm-14/bin
+             DOC "llvm-lipo (Debian's llvm), for the universal macOS library of the all-platforms zip")
+if(MIEN_LLVM_LIPO)
+  mien_release_library(_mac_arm macos-arm64)
+  mien_release_library(_mac_x64 macos-x64)
+  set(MIEN_UNIVERSAL_DYLIB ${MIEN_RELEASE_DIR}/macos-universal/libmien.dylib)
+  list(APPEND _all_libraries ${MIEN_UNIVERSAL_DYLIB})
+  list(APPEND _all_names libmien.dylib)
+  set(MIEN_ALL_PLATFORMS_ZIP ${CMAKE_BINARY_DIR}/mien-${PROJECT_VERSION}-all-platforms.zip)
+  list(JOIN _all_libraries "|" _libraries_arg)
+  list(JOIN _all_names "|" _names_arg)
+  list(JOIN MIEN_RELEASE_PLATFORMS "|" _platforms_arg)
+  list(APPEND _zips
+       COMMAND ${CMAKE_COMMAND} -E make_directory ${MIEN_RELEASE_DIR}/macos-universal
+       COMMAND ${MIEN_LLVM_LIPO} -create ${_mac_arm} ${_mac_x64} -output ${MIEN_UNIVERSAL_DYLIB}
+       COMMAND ${CMAKE_COMMAND} -DADDON_DIR=${CMAKE_CURRENT_SOURCE_DIR}/mien
+       -DEXPRESSIONS_DIR=${PROJECT_SOURCE_DIR}/expressions "-DLIBRARIES=${_libraries_arg}"
+       "-DLIBRARY_NAMES=${_names_arg}" "-DPLATFORMS=${_platforms_arg}" -DFOLDER=mien
+       -DSTAGE=${CMAKE_BINARY_DIR}/extension-stage/all-platforms -DZIP=${MIEN_ALL_PLATFORMS_ZIP}
+       -P ${PROJECT_SOURCE_DIR}/cmake/ExtensionZip.cmake)
+else()
+  message(WARNING "llvm-lipo not found (Debian's llvm, tools/install-deps.sh): "
+                  "mien-extension-zips packs no all-platforms zip")
+endif()
 add_custom_target(mien-extension-zips ${_zips}
-  COMMENT "Packing the extension zips mien-${PROJECT_VERSION}-<platform>.zip"
+  COMMENT "Packing the extension zips mien-${PROJECT_VERSION}-<platform>.zip and -all-platforms.zip"
   VERBATIM)
 add_dependencies(mien-extension-zips mien-release-builds)

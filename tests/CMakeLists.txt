@@ -62,24 +62,45 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/check/CMakeLists.txt)
   add_subdirectory(check)
 endif()
 
-# The linux-x64 extension zip installed through Blender's own operator into each bpy build
-# (4.2+, fresh scratch user folders), enabled, its library loaded, one enforced edit. The zip
-# comes from the release builds (the fixture mien_release, tests/packaging/).
-set(MIEN_EXTENSION_TEST_ZIP ${CMAKE_BINARY_DIR}/mien-${PROJECT_VERSION}-linux-x64.zip)
+# mien_install_test(NAME BLENDER SCRIPT ZIP LABELS FOLDERS...): SCRIPT (tests/extension/) run by
+# BLENDER on ZIP, with each of FOLDERS (config, scripts, extensions) a scratch user folder. The
+# zips come from the release builds (the fixture mien_release, tests/packaging/).
+function(mien_install_test name blender script zip labels)
+  set(_s ${CMAKE_CURRENT_BINARY_DIR}/scratch/${name})
+  set(_env "TMPDIR=${_s}/tmp")
+  file(MAKE_DIRECTORY ${_s}/tmp)
+  foreach(d ${ARGN})
+    file(MAKE_DIRECTORY ${_s}/${d})
+    string(TOUPPER ${d} _var)
+    list(APPEND _env "BLENDER_USER_${_var}=${_s}/${d}")
+  endforeach()
+  add_test(NAME ${name}
+    COMMAND ${blender} -b --python-exit-code 1 --python ${CMAKE_CURRENT_SOURCE_DIR}/extension/${script} -- ${zip})
+  set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT 300
+    FIXTURES_REQUIRED mien_release ENVIRONMENT "${_env}")
+endfunction()
+
+# The linux-x64 extension zip, and the all-platforms zip (its files in one folder mien/),
+# installed through Blender's own extension operator into each bpy build (4.2+), enabled, its
+# library loaded, one enforced edit; then the library found in the extension's user folder.
+set(_zip_prefix ${CMAKE_BINARY_DIR}/mien-${PROJECT_VERSION})
 foreach(label ${MIEN_BPY_LABELS})
   if(NOT MIEN_BPY_${label}_FOUND)
     mien_bpy_missing_test(extension.install.${label} ${label})
     continue()
   endif()
-  set(_s ${CMAKE_CURRENT_BINARY_DIR}/scratch/extension-${label})
-  foreach(d config scripts extensions tmp)
-    file(MAKE_DIRECTORY ${_s}/${d})
+  foreach(kind install install_all_platforms)
+    set(_zip ${_zip_prefix}-linux-x64.zip)
+    if(kind STREQUAL "install_all_platforms")
+      set(_zip ${_zip_prefix}-all-platforms.zip)
+    endif()
+    mien_install_test(extension.${kind}.${label} ${MIEN_BPY_${label}_BLENDER} test_install.py ${_zip}
+                      "extension;blender;bpy;${label}" config scripts extensions)
   endforeach()
-  add_test(NAME extension.install.${label}
-    COMMAND ${MIEN_BPY_${label}_BLENDER} -b --python-exit-code 1
-            --python ${CMAKE_CURRENT_SOURCE_DIR}/extension/test_install.py -- ${MIEN_EXTENSION_TEST_ZIP})
-  set_tests_properties(extension.install.${label} PROPERTIES
-    LABELS "extension;blender;bpy;${label}" TIMEOUT 300
-    FIXTURES_REQUIRED mien_release
-    ENVIRONMENT "BLENDER_USER_CONFIG=${_s}/config;BLENDER_USER_SCRIPTS=${_s}/scripts;BLENDER_USER_EXTENSIONS=${_s}/extensions;TMPDIR=${_s}/tmp")
 endforeach()
+
+# The all-platforms zip installed as a legacy add-on into Debian's Blender 3.4.
+if(MIEN_BLENDER)
+  mien_install_test(extension.legacy_install "${MIEN_BLENDER};--factory-startup" test_install_legacy.py
+                    ${_zip_prefix}-all-platforms.zip "extension;blender" config scripts)
+endif()

@@ -39,7 +39,7 @@ done
 targets_for() {
   case "$1" in
     linux-x64) echo "mien mien-check" ;;
-    windows-x64) echo "mien mien-check mien_core_tests mien_requirements_tests mien_check_tests mien_dll_load_test" ;;
+    windows-x64) echo "mien mien-check mien_core_tests mien_requirements_tests mien_check_tests mien_capi_tests mien_dll_load_test" ;;
     macos-*) echo "mien" ;;
   esac
 }

@@ -14,25 +14,11 @@ import sys
 
 import bpy
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from install_support import enforced_edit, expect, start  # noqa: E402
 
-def expect(cond, what):
-    if not cond:
-        print("extension install test FAILED: " + what, file=sys.stderr)
-        sys.stdout.flush()
-        sys.exit(1)
-    print("ok: " + what)
-
-
-zip_path = os.path.abspath(sys.argv[sys.argv.index("--") + 1])
-expect(os.path.isfile(zip_path), "the zip %s exists" % zip_path)
-expect("MIEN_LIBRARY" not in os.environ, "MIEN_LIBRARY is not set (the library must come from the extension)")
-user_ext = os.environ.get("BLENDER_USER_EXTENSIONS", "")
-expect(user_ext and os.path.isdir(user_ext), "BLENDER_USER_EXTENSIONS names a scratch folder")
-for var in ("BLENDER_USER_EXTENSIONS", "BLENDER_USER_SCRIPTS", "BLENDER_USER_CONFIG"):
-    folder = os.environ[var]
-    for name in os.listdir(folder):
-        path = os.path.join(folder, name)
-        shutil.rmtree(path) if os.path.isdir(path) and not os.path.islink(path) else os.remove(path)
+zip_path = start(("BLENDER_USER_EXTENSIONS", "BLENDER_USER_SCRIPTS", "BLENDER_USER_CONFIG"))
+user_ext = os.environ["BLENDER_USER_EXTENSIONS"]
 
 repo = next((r for r in bpy.context.preferences.extensions.repos if r.module == "user_default"), None)
 expect(repo is not None and repo.directory.startswith(user_ext),
@@ -50,38 +36,21 @@ expect(engine.available(), "libmien loaded (%s)" % (engine.library_path() if eng
 expect(engine.library_path().startswith(os.path.join(repo.directory, "mien")),
        "from the extension's own lib/ (%s)" % engine.library_path())
 
-# One enforced edit, through the installed extension's modules.
-compat = importlib.import_module(name + ".compat")
-runtime = importlib.import_module(name + ".runtime")
-mesh = bpy.data.meshes.new("Face")
-mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [(0, 1, 2)])
-obj = bpy.data.objects.new("Face", mesh)
-bpy.context.scene.collection.objects.link(obj)
-obj.shape_key_add(name="Basis")
-obj.shape_key_add(name="JawOpen", from_mix=False)
-key = mesh.shape_keys
-fc = compat.new_fcurve(key, 'key_blocks["JawOpen"].value')
-fc.keyframe_points.add(4)
-fc.keyframe_points.foreach_set("co", [1, 0.0, 10, 0.2, 20, 0.0, 60, 0.0])
-fc.keyframe_points.foreach_set("select_control_point", [False] * 4)
-for k in fc.keyframe_points:
-    k.interpolation = 'LINEAR'
-fc.update()
-bpy.context.view_layer.objects.active = obj
-props = bpy.context.scene.mien
-props.enabled = True
-s = runtime.get_session()
-expect(s is not None, "Mien has a session for the face (%s)" % runtime.session_error(obj))
-s.model.requirements_load_string('set = "face"\nsource = "physical"\n[[requirement]]\nname = "jaw step"\n'
-                                 'scope = "channel"\nchannel = "JawOpen"\nconstraint = "v1 - v0 in [-0.3, 0.3]"\n',
-                                 "jaw.toml")
-s._resync_all_from_model()
-fc = compat.find_fcurve(key, 'key_blocks["JawOpen"].value')
-fc.keyframe_points[1].co = (10, 0.5)
-bpy.context.view_layer.update()
-runtime.flush()
-values = [round(k.co[1], 4) for k in fc.keyframe_points]
-expect(values[1] == 0.5 and values[0] >= 0.2 - 1e-4 and values[2] >= 0.2 - 1e-4,
-       "the edit was kept and its neighbours repaired (%s)" % values)
-expect(s.model.check().get("violations", []) == [], "no requirement is violated")
+enforced_edit(name)
+
+# A library put by hand into the extension's user folder (which survives upgrades, unlike the
+# extension's own folder) is found when the extension's lib/ has none.
+native_library = importlib.import_module(name + ".native_library")
+user_lib = bpy.utils.extension_path_user(name, path="lib", create=True)
+expect(native_library.extension_user_lib_dir(name) == user_lib,
+       "the add-on names the extension's user folder %s" % user_lib)
+installed = engine.library_path()
+engine.unload()
+moved = os.path.join(user_lib, os.path.basename(installed))
+shutil.move(installed, moved)
+engine.load()
+expect(engine.available() and engine.library_path() == moved,
+       "with lib/ empty, libmien loads from the extension's user folder (%s)"
+       % (engine.library_path() if engine.available() else engine.load_error()))
+enforced_edit(name)
 print("extension install test passed on Blender %s" % bpy.app.version_string)

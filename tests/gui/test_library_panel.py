@@ -98,12 +98,16 @@ def scenario(res):
     res.check(rect is not None, "B: a popup is on the screen after Reload Library")
     if rect is None:
         return
-    popup = words_text(common.ocr_words(shot, *rect, scale=3))
-    print("popup B:", popup, flush=True)
-    missing = has_all(popup, ["Report: Error", "could not be loaded", "ABI version 999",
-                              "says how to fix it"])
+    # tesseract misreads a word or two of this small text at one enlargement and not at another:
+    # a phrase counts as shown when one of the readings has it
+    readings = [words_text(common.ocr_words(shot, *rect, scale=scale)) for scale in (3, 4, 5)]
+    for popup in readings:
+        print("popup B:", popup, flush=True)
+    missing = [n for n in ["Report: Error", "could not be loaded", "ABI version 999",
+                           "says how to fix it"]
+               if all(has_all(popup, [n]) for popup in readings)]
     res.check(not missing, "B: Reload Library reports the error at the mouse (missing %s in %r)"
-              % (missing, popup))
+              % (missing, readings))
     press(win, 'ESC', bx, by)
     yield 0.5
     ev(win, 'MOUSEMOVE', 'NOTHING', area.x + area.width // 3, area.y + area.height // 2)

@@ -40,7 +40,7 @@ mien_system_pytest(packaging.check_fails_on_bad_binaries
 mien_system_pytest(packaging.extension_zips ${CMAKE_CURRENT_SOURCE_DIR}/test_extension_zips.py
   LABEL packaging FIXTURES mien_release
   ENVIRONMENT MIEN_ZIP_DIR=${CMAKE_BINARY_DIR} MIEN_PROJECT_VERSION=${PROJECT_VERSION}
-              MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR})
+              MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR} MIEN_RELEASE_DIR=${MIEN_RELEASE_DIR})
 
 # Windows under wine. Debian's wine64 package installs its loader outside PATH.
 find_program(MIEN_WINE64 NAMES wine64 PATHS /usr/lib/wine NO_CACHE)

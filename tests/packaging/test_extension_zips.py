@@ -49,3 +49,38 @@ def test_zip_carries_its_platform_only(platform, tmp_path):
         for required in ("__init__.py", "engine.py", "native_library.py", "expressions/blink.toml"):
             assert required in names, (required, names)
         assert not [n for n in names if "__pycache__" in n or n.endswith(".pyc")]
+
+
+def test_all_platforms_zip_carries_every_library(tmp_path):
+    """One folder mien/ (Blender 3.4-4.1's Install Add-on needs it), the manifest naming all
+    four platforms, and each system's library under the name the add-on looks for: the two
+    macOS builds joined into one universal libmien.dylib, byte for byte the release builds."""
+    path = zip_path("all-platforms")
+    assert os.path.isfile(path), "%s was not built" % path
+    with zipfile.ZipFile(path) as z:
+        names = z.namelist()
+        assert {n.split("/")[0] for n in names} == {"mien"}, names
+        manifest = tomllib.loads(z.read("mien/blender_manifest.toml").decode("utf-8"))
+        assert sorted(manifest["platforms"]) == sorted(EXPECTED)
+        libraries = sorted(n for n in names if n.startswith("mien/lib/") and not n.endswith("/"))
+        assert libraries == ["mien/lib/libmien.dylib", "mien/lib/libmien.so", "mien/lib/mien.dll"]
+        z.extractall(tmp_path)
+    lib = os.path.join(tmp_path, "mien", "lib")
+    linux = native_library.binary_info(os.path.join(lib, "libmien.so"))
+    windows = native_library.binary_info(os.path.join(lib, "mien.dll"))
+    mac = native_library.binary_info(os.path.join(lib, "libmien.dylib"))
+    assert (linux.format, linux.architectures) == ("ELF", ["x86_64"])
+    assert (windows.format, windows.architectures) == ("PE", ["x86_64"])
+    assert mac.format == "Mach-O" and sorted(mac.architectures) == ["arm64", "x86_64"], mac
+    release = os.environ["MIEN_RELEASE_DIR"]
+    for name, platform in (("libmien.so", "linux-x64"), ("mien.dll", "windows-x64")):
+        with open(os.path.join(lib, name), "rb") as shipped, \
+                open(os.path.join(release, platform, "dist", name), "rb") as built:
+            assert shipped.read() == built.read(), "%s is not the %s release build" % (name, platform)
+    for system, architecture in (("linux", "x86_64"), ("windows", "x86_64"),
+                                 ("macos", "arm64"), ("macos", "x86_64")):
+        chosen = os.path.join(lib, native_library.library_file_name(system))
+        assert native_library.unfit_reason(chosen, system, architecture) is None, (system, architecture)
+    for required in ("__init__.py", "engine.py", "native_library.py", "expressions/blink.toml"):
+        assert "mien/" + required in names, (required, names)
+    assert not [n for n in names if "__pycache__" in n or n.endswith(".pyc")]

@@ -226,8 +226,15 @@ MIEN_API mien_status mien_solve_keeping(mien_model *model, int32_t choice, uint6
                                         uint32_t keep_flags, double from_time,
                                         const mien_cp_id *kept, int32_t n_kept, mien_edit **out);
 
-/* JSON describing the last conflict on this model: {"message", "requirements":[names...],
- * "cps":[ids...]}: a minimal set of requirements that cannot hold together with the change. */
+/* JSON describing the last conflict on this model: {"message", "reason", "requirements":
+ * [names...], "requirement_ids", "details":[{"id", "name", "set", "source", "origin", "line",
+ * "keys":[{"cp", "channel", "time", "value"}...]}...], "cps":[ids...], "involves_change"}:
+ * a minimal set of requirements that cannot hold together with the change, each with the keys
+ * of the problem it binds. "reason": "no_repair" (none within the blocking policy's freedom),
+ * "search_budget" (the search ran out of budget; a repair may exist, so "requirements" may be
+ * empty), "inexact" (none holds exactly next to a protected value between grid points),
+ * "already_violated" (the keys that must stay break requirements before any move),
+ * "no_solution" (mien_solve and the settling after an insertion). */
 MIEN_API mien_status mien_conflict_json(const mien_model *model, const char **out);
 
 /* ---- requirements (paper 2.3) -------------------------------------------------------- */

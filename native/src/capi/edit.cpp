@@ -312,19 +312,29 @@ MIEN_API mien_status mien_conflict_json(const mien_model* model, const char** ou
         const Conflict& c = model->conflict;
         nlohmann::json j;
         j["message"] = c.message;
+        j["reason"] = to_string(c.reason);
         j["requirements"] = nlohmann::json::array();
         j["requirement_ids"] = nlohmann::json::array();
         j["details"] = nlohmann::json::array();
-        for (RequirementId r : c.requirements) {
+        for (size_t i = 0; i < c.requirements.size(); ++i) {
+            const RequirementId r = c.requirements[i];
             j["requirement_ids"].push_back(r);
+            nlohmann::json keys = nlohmann::json::array();
+            if (i < c.bound_cps.size())
+                for (CpId id : c.bound_cps[i])
+                    if (m.valid_cp(id))
+                        keys.push_back({{"cp", id}, {"channel", m.channel(m.cp(id).channel).name},
+                                        {"time", m.cp_time(id)}, {"value", m.cp_value(id)}});
             if (m.valid_requirement(r)) {
                 const RequirementInfo& info = m.requirement(r).info;
                 j["requirements"].push_back(info.name);
                 j["details"].push_back({{"id", r}, {"name", info.name}, {"set", info.set},
                                         {"source", to_string(info.source)}, {"origin", info.origin},
-                                        {"line", info.line}});
+                                        {"line", info.line}, {"keys", keys}});
             } else {
                 j["requirements"].push_back(m.requirement_label(r));
+                j["details"].push_back({{"id", r}, {"name", m.requirement_label(r)}, {"set", ""},
+                                        {"source", "built-in"}, {"origin", ""}, {"line", 0}, {"keys", keys}});
             }
         }
         j["cps"] = c.cps;

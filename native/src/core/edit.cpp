@@ -120,11 +120,26 @@ void Edit::collect_free(BlockingPolicy policy) {
     for (const auto& [d, v] : keyed) {
         free_vars_.push_back(v);
         preferred_.push_back(model_.var(v).value);
+        has_free_times_ = has_free_times_ || model_.var(v).kind == VarKind::Time;
     }
 }
 
 Edit::Outcome Edit::try_positions(const std::vector<int64_t>& times, const std::vector<int64_t>& values) {
+    // Most repairs move values only. With every free time kept where it is, propagation of speed
+    // limits and ratios is exact enough for the search to go straight to a repair, where with
+    // free times it can spend its whole budget in a part of the tree that has none. Only when
+    // that finds nothing do the free times take part.
+    if (has_free_times_) {
+        const Outcome kept_timing = search_from(times, values, true);
+        if (kept_timing == Outcome::Repaired) return kept_timing;
+    }
+    return search_from(times, values, false);
+}
+
+Edit::Outcome Edit::search_from(const std::vector<int64_t>& times, const std::vector<int64_t>& values,
+                                bool keep_free_times) {
     store_.undo(base_mark_);
+    search_gave_up_ = false;
     for (size_t i = 0; i < grabbed_.size(); ++i) {
         const ControlPoint& p = model_.cp(grabbed_[i]);
         if (is_set(p.time_var)) {
@@ -136,13 +151,24 @@ Edit::Outcome Edit::try_positions(const std::vector<int64_t>& times, const std::
             propagator_.enqueue_var(p.value_var);
         }
     }
+    if (keep_free_times)
+        for (VarId v : free_vars_) {
+            if (model_.var(v).kind != VarKind::Time) continue;
+            const int64_t now = model_.var(v).value;
+            if (!store_.narrow(v, now, now)) {
+                store_.undo(base_mark_);
+                return Outcome::NoRepair;
+            }
+            propagator_.enqueue_var(v);
+        }
     if (propagator_.run(store_) != kNoConstraint) {
         store_.undo(base_mark_);
         return Outcome::NoRepair;
     }
     SolveRequest request;
     request.choice = Choice::Best;
-    request.budget = model_.options().search_budget;
+    request.budget = keep_free_times ? std::max<int64_t>(1, model_.options().search_budget / 4)
+                                     : model_.options().search_budget;
     request.order = free_vars_;
     request.preferred = preferred_;
     return take(search_exactly(model_, store_, propagator_, request, set_vars_,
@@ -150,6 +176,7 @@ Edit::Outcome Edit::try_positions(const std::vector<int64_t>& times, const std::
 }
 
 Edit::Outcome Edit::take(ExactSearch&& found) {
+    search_gave_up_ = found.solved.status == SolveStatus::GaveUp;
     if (found.solved.status != SolveStatus::Solved) {
         store_.undo(base_mark_);
         return Outcome::NoRepair;

@@ -85,6 +85,7 @@ private:
     explicit Edit(Model& model);
     void collect_free(BlockingPolicy policy);
     Outcome try_positions(const std::vector<int64_t>& times, const std::vector<int64_t>& values);
+    Outcome search_from(const std::vector<int64_t>& times, const std::vector<int64_t>& values, bool keep_free_times);
     void explain(const std::vector<int64_t>& times, const std::vector<int64_t>& values, bool at_grab);
     bool is_set(VarId v) const;
     bool moves(VarId v, int64_t value) const;  // does the result's `value` for v change v?
@@ -106,6 +107,8 @@ private:
     std::vector<VarId> frozen_;
     bool has_result_ = false;
     bool grab_ok_ = true;
+    bool search_gave_up_ = false;  // the last repair search ran out of budget
+    bool has_free_times_ = false;  // some free variable is a time
     Conflict conflict_;
 };
 

@@ -60,16 +60,8 @@ public:
         inserted_value_.push_back(add_var(VarKind::Value, vg.ceil_index(ch.value_min), vg.floor_index(ch.value_max)));
     }
 
-    // A pattern instantiated on a tuple, as Model::instantiate and Model::add_constraint do.
     void add(const ConstraintPattern& p, std::span<const TupleCp> tuple, RequirementId requirement) {
-        Constraint c;
-        c.kind = p.kind;
-        c.arity = p.arity;
-        c.allowed = p.allowed;
-        c.expr = p.expr;
-        c.requirement = requirement;
-        for (int i = 0; i < p.arity; ++i) c.vars[i] = var_of(tuple[p.slots[i].cp], p.slots[i].kind);
-        add_constraint(std::move(c));
+        add_constraint(instantiate(p, requirement, [&](Slot slot) { return var_of(tuple[slot.cp], slot.kind); }));
     }
 
     // The built-in ordering: later's time at least the gap after earlier's.

@@ -922,17 +922,10 @@ void Model::reexpand_next_to(ChannelId c, CpId inserted, CpId removed, int32_t i
 }
 
 ConstraintId Model::instantiate(const ConstraintPattern& p, const std::vector<CpId>& tuple, RequirementId req) {
-    Constraint c;
-    c.kind = p.kind;
-    c.arity = p.arity;
-    c.allowed = p.allowed;
-    c.expr = p.expr;
-    c.requirement = req;
-    for (int i = 0; i < p.arity; ++i) {
-        const ControlPoint& point = cp(tuple[p.slots[i].cp]);
-        c.vars[i] = p.slots[i].kind == VarKind::Time ? point.time_var : point.value_var;
-    }
-    return add_constraint(c);
+    return add_constraint(mien::instantiate(p, req, [&](Slot slot) {
+        const ControlPoint& point = cp(tuple[slot.cp]);
+        return slot.kind == VarKind::Time ? point.time_var : point.value_var;
+    }));
 }
 
 void Model::clear_changed_channels() { changed_channels_.clear(); }

@@ -39,6 +39,20 @@ struct ConstraintPattern {
     ExprPtr expr;  // General only
 };
 
+// The constraint `pattern` makes on one tuple of CPs of `requirement`; var_of(slot) is the
+// variable the slot names in that tuple (the model's, or a local problem's).
+template <class VarOfSlot>
+Constraint instantiate(const ConstraintPattern& pattern, RequirementId requirement, VarOfSlot&& var_of) {
+    Constraint c;
+    c.kind = pattern.kind;
+    c.arity = pattern.arity;
+    c.allowed = pattern.allowed;
+    c.expr = pattern.expr;
+    c.requirement = requirement;
+    for (int i = 0; i < pattern.arity; ++i) c.vars[i] = var_of(pattern.slots[i]);
+    return c;
+}
+
 enum class TupleKind : uint8_t {
     EachCp,       // every CP of the channels: tuple (P)
     Consecutive,  // every pair of neighbouring CPs of a channel: tuple (P_j, P_j+1)

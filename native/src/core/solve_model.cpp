@@ -53,6 +53,7 @@ std::unique_ptr<Edit> solve_model(Model& model, Choice choice, uint64_t seed, Co
         // is part of the conflict, and only constraints of set and free variables are looked at.
         std::vector<std::pair<VarId, int64_t>> pinned;
         for (VarId v : kept) pinned.push_back({v, model.var(v).value});
+        conflict.reason = ConflictReason::NoSolution;
         conflict.requirements = minimal_conflict(model, pinned, all, kExplainBudget);
         conflict.message = fmt::format("the requirements have no solution together{}: {}",
                                        kept.empty() ? "" : " with the kept keys where they are",
