@@ -22,6 +22,7 @@ packages=(
   googletest                                    # GoogleTest's sources, built for Windows
   llvm                                          # packaging check: llvm-readobj/-nm/-objdump (ELF, PE, Mach-O)
   wine64                                        # the Windows build's tests run under wine
+  nodejs                                        # the Flamenco job type's tests (Node 18 or newer)
 )
 
 missing=()
@@ -43,3 +44,6 @@ fi
 # A bpy that cannot be installed is reported here and fails its tests in ctest; the rest of
 # the run goes on.
 bash "$ROOT/tools/install-bpy.sh" "${MIEN_BUILD_DIR:-$ROOT/build}" || true
+# The pipeline tests' packages (pyblish-base, junitparser) into a venv in the build folder;
+# likewise reported here and failing their tests when they cannot be installed.
+bash "$ROOT/tests/pipeline/install_deps.sh" "${MIEN_BUILD_DIR:-$ROOT/build}" || true

@@ -35,6 +35,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -43,9 +44,11 @@
 #include <string_view>
 #include <vector>
 
+#include "batch.hpp"
 #include "capi/handle.hpp"
 #include "check/livelinkface.hpp"
 #include "core/error.hpp"
+#include "junit.hpp"
 #include "mien/mien.h"
 
 #ifdef _WIN32
@@ -107,7 +110,10 @@ std::string lower_extension(const std::string& path) {
 struct Timings {
     bool on = false;
     std::chrono::steady_clock::time_point last = std::chrono::steady_clock::now();
+    std::mutex mutex;  // takes may be checked on several threads (-j)
     void mark(const std::string& what) {
+        if (!on) return;
+        std::lock_guard lock(mutex);
         auto now = std::chrono::steady_clock::now();
         if (on) fmt::print(stderr, "mien-check: {:8.3f} s  {}\n", std::chrono::duration<double>(now - last).count(), what);
         last = now;
@@ -648,6 +654,9 @@ json check_take(const Take& take, const std::vector<std::string>& requirement_fi
     const char* report = nullptr;
     expect(mien_check_json(model.get(), &report), "check failed");
     json result = json::parse(report);
+    const char* requirements = nullptr;
+    expect(mien_requirements_json(model.get(), &requirements), "cannot list the requirements");
+    result["requirements"] = json::parse(requirements)["requirements"];
     timings.mark("checked");
     if (last && !kFreeLastModel) {
         (void)model.release();  // reclaimed when the process exits, right after the report
@@ -765,9 +774,49 @@ json input_json(const InputResult& r) {
     j["notes"] = r.take.notes;
     j["checked"] = r.check["checked"];
     j["samples"] = r.check["samples"];
+    j["requirements"] = r.check["requirements"];
     j["violation_count"] = r.check["violations"].size();
     j["violations"] = r.check["violations"];
     return j;
+}
+
+// What every input of one run is checked with.
+struct CheckSettings {
+    const std::vector<std::string>& requirement_files;
+    const std::optional<std::string>& object;
+    std::optional<double> fps;
+    const std::map<std::string, Export>& exports;  // of the .blend inputs
+    std::string blender_error;                     // why there are no exports, if so
+};
+
+// Reads and checks one input into r (status, take, check); never throws. Safe to run for
+// several inputs at once on threads of their own.
+void check_input(InputResult& r, const CheckSettings& settings, bool last) {
+    try {
+        if (r.kind == "unknown")
+            throw InputError(fmt::format("unknown kind of input '{}': expected a .csv (Live Link Face) or a .blend",
+                                         fs::path(r.path).extension().string()));
+        std::error_code ec;
+        if (!fs::exists(r.path, ec)) throw InputError("cannot read it: no such file");
+        if (!fs::is_regular_file(r.path, ec)) throw InputError("cannot read it: not a regular file");
+        if (r.kind == "csv") {
+            r.take = load_csv(r.path, settings.fps.value_or(30.0));
+            timings.mark("read " + r.path);
+            if (settings.object) r.take.notes.push_back("--object applies to .blend inputs; a .csv take is one face");
+        } else {
+            if (!settings.blender_error.empty()) throw InputError(settings.blender_error);
+            r.take = take_from_export(settings.exports.at(r.path), settings.fps);
+            timings.mark("read export of " + r.path);
+        }
+        r.check = check_take(r.take, settings.requirement_files, r.keys, last);
+        r.status = r.check["violations"].empty() ? "pass" : "violations";
+    } catch (const InputError& e) {
+        r.status = "error";
+        r.error = e.what();
+    } catch (const std::exception& e) {
+        r.status = "error";
+        r.error = fmt::format("internal error: {}", e.what());
+    }
 }
 
 }  // namespace
@@ -821,8 +870,7 @@ int main(int argc, char** argv) {
     bool all = false;
     int samples_per_frame = 4;
     app.add_option("INPUT", inputs, "takes and scenes to check: .csv (Live Link Face) or .blend")->required();
-    app.add_option("--requirements,-r", requirement_files, "requirement file (TOML); repeat the option for more")
-        ->required()
+    app.add_option("--requirements,-r", requirement_files, "requirement file (TOML); repeat the option for more (not with --gate)")
         ->allow_extra_args(false);
     app.add_option("--object", object, "the object whose shape keys a .blend is checked on (default: the only one animated)");
     app.add_option("--json", json_path, "write the full report as JSON to this file");
@@ -851,14 +899,23 @@ int main(int argc, char** argv) {
                    "$MIEN_BLENDER, else blender)");
     app.add_flag("--all", all, "list every violation in the summary, not the first 5 per requirement");
     app.add_flag("--timings", timings.on, "print how long each phase took (stderr)");
+    mien::tools::BatchOptions batch;
+    mien::tools::add_batch_options(app, batch);
     try {
         app.parse(argc, argv);
+        if (batch.gate) return mien::tools::run_gate(inputs, batch);
+        if (requirement_files.empty()) throw CLI::RequiredError("--requirements");
+        inputs = mien::tools::expand_inputs(inputs);
+        mien::tools::refuse_output_over_input("--junit", batch.junit, inputs);
     } catch (const CLI::CallForHelp& e) {
         return app.exit(e);
     } catch (const CLI::CallForAllHelp& e) {
         return app.exit(e);
     } catch (const CLI::ParseError& e) {
         fmt::print(stderr, "mien-check: {}\nRun with --help for usage.\n", e.what());
+        return 2;
+    } catch (const std::runtime_error& e) {
+        fmt::print(stderr, "mien-check: error: {}\n", e.what());
         return 2;
     }
 
@@ -909,62 +966,30 @@ int main(int argc, char** argv) {
         blender_error = e.what();
     }
 
-    for (auto& r : results) {
-        const bool last = &r == &results.back();
-        try {
-            if (r.kind == "unknown")
-                throw InputError(fmt::format("unknown kind of input '{}': expected a .csv (Live Link Face) or a .blend",
-                                             fs::path(r.path).extension().string()));
-            std::error_code ec;
-            if (!fs::exists(r.path, ec)) throw InputError("cannot read it: no such file");
-            if (!fs::is_regular_file(r.path, ec)) throw InputError("cannot read it: not a regular file");
-            if (r.kind == "csv") {
-                r.take = load_csv(r.path, fps.value_or(30.0));
-                timings.mark("read " + r.path);
-                if (object) r.take.notes.push_back("--object applies to .blend inputs; a .csv take is one face");
-            } else {
-                if (!blender_error.empty()) throw InputError(blender_error);
-                r.take = take_from_export(exports.at(r.path), fps);
-                timings.mark("read export of " + r.path);
-            }
-            r.check = check_take(r.take, requirement_files, r.keys, last);
-            r.status = r.check["violations"].empty() ? "pass" : "violations";
-        } catch (const InputError& e) {
-            r.status = "error";
-            r.error = e.what();
-        } catch (const std::exception& e) {
-            r.status = "error";
-            r.error = fmt::format("internal error: {}", e.what());
-        }
-    }
-
-    int exit_code = 0;
-    size_t passed = 0, failed = 0, errors = 0, total = 0;
-    for (const auto& r : results) {
-        print_summary(r, all);
-        if (r.status == "error") {
-            ++errors;
-            exit_code = 2;
-        } else if (r.status == "violations") {
-            ++failed;
-            total += r.check["violations"].size();
-            if (exit_code == 0) exit_code = 1;
-        } else {
-            ++passed;
-        }
-    }
-    if (results.size() > 1)
-        fmt::print("{} inputs: {} pass, {} with violations ({} in all), {} bad\n", results.size(), passed, failed, total,
-                   errors);
+    // Takes are checked on threads (-j) and reported in input order as they finish; each
+    // take's data is released once reported, so a batch holds only the reports.
+    const CheckSettings settings{requirement_files, object, fps, exports, blender_error};
+    json entries = json::array();
+    mien::tools::run_in_order(
+        results.size(), batch.jobs, [&](size_t i) { check_input(results[i], settings, i + 1 == results.size()); },
+        [&](size_t i) {
+            entries.push_back(input_json(results[i]));
+            if (results.size() == 1) print_summary(results[i], all);
+            else mien::tools::print_take_line(entries.back());
+            results[i] = InputResult{};
+        });
+    const int exit_code = mien::tools::worst_exit_status(entries);
+    if (results.size() > 1) mien::tools::print_total(entries);
 
     if (!json_path.empty()) {
         json report;
         report["tool"] = "mien-check";
         report["version"] = mien_version_string();
         report["requirements"] = requirement_files;
-        report["inputs"] = json::array();
-        for (const auto& r : results) report["inputs"].push_back(input_json(r));
+        report["inputs"] = entries;
         report["exit"] = exit_code;
+        std::error_code ec;
+        if (fs::path(json_path).has_parent_path()) fs::create_directories(fs::path(json_path).parent_path(), ec);
         std::ofstream out(json_path);
         out << report.dump(1) << '\n';
         out.close();
@@ -973,5 +998,13 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
-    return exit_code;
+    if (!batch.junit.empty()) {
+        try {
+            mien::tools::write_junit(batch.junit, json{{"inputs", entries}});
+        } catch (const std::exception& e) {
+            fmt::print(stderr, "mien-check: error: {}\n", e.what());
+            return 2;
+        }
+    }
+    return batch.exit_zero ? 0 : exit_code;
 }
