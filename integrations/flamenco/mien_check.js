@@ -42,8 +42,8 @@ const JOB_TYPE = {
         { key: "requirements", type: "string", subtype: "file_path", required: true,
           description: "Requirement file (TOML); several separated by spaces" },
         { key: "report_dir", type: "string", subtype: "dir_path", required: true,
-          description: "Folder the reports are written to: SHOT.json and SHOT.junit.xml per task, " +
-                       "mien-check.junit.xml for the whole job (made if missing)" },
+          description: "Existing folder the reports are written to: SHOT.json and SHOT.junit.xml per " +
+                       "task, mien-check.junit.xml for the whole job" },
         { key: "fps", type: "float", default: 0, propargs: { min: 0 },
           description: "Frame rate for seconds in requirements (0: mien-check's default, the scene's rate or 30)" },
         { key: "threads", type: "int32", default: 1, propargs: { min: 0 }, visible: "submission",

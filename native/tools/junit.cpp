@@ -200,8 +200,6 @@ void write_junit(const std::string& path, const json& report) {
     const std::string xml = junit_xml(report);
     const fs::path target(path);
     std::error_code ec;
-    if (target.has_parent_path()) fs::create_directories(target.parent_path(), ec);
-    if (ec) throw std::runtime_error(fmt::format("cannot write the JUnit report {}: {}", path, ec.message()));
     const fs::path partial = target.string() + ".partial";
     {
         std::ofstream out(partial, std::ios::binary);

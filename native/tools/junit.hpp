@@ -13,8 +13,8 @@ namespace mien::tools {
 std::string junit_xml(const nlohmann::ordered_json& report);
 
 // Writes junit_xml(report) to `path` through a temporary file beside it, so a reader never
-// sees half a report; missing parent folders are made. Throws std::runtime_error naming the
-// file when it cannot be written.
+// sees half a report. Throws std::runtime_error naming the file when it cannot be written
+// (its folder must exist, as for --json).
 void write_junit(const std::string& path, const nlohmann::ordered_json& report);
 
 // `text` as XML 1.0 character data: markup characters escaped, and every byte that is not

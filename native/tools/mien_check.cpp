@@ -988,8 +988,6 @@ int main(int argc, char** argv) {
         report["requirements"] = requirement_files;
         report["inputs"] = entries;
         report["exit"] = exit_code;
-        std::error_code ec;
-        if (fs::path(json_path).has_parent_path()) fs::create_directories(fs::path(json_path).parent_path(), ec);
         std::ofstream out(json_path);
         out << report.dump(1) << '\n';
         out.close();

@@ -177,7 +177,8 @@ class BadInputTests(Scratch):
         bad_constraint = self.write("badc.toml", 'set = "x"\n[[requirement]]\nname = "y"\nconstraint = "v <== 1"\n')
         r = ["--requirements", REQS]
         self.expect_bad([self.path("nope.csv"), *r], "nope.csv: error: cannot read it: no such file")
-        self.expect_bad([self.tmp, *r], "error: unknown kind of input")
+        # A folder stands for the takes in it: the bad ones among them are named.
+        self.expect_bad([self.tmp, *r], "bad_number.csv: error: " + bad_number + ":3")
         self.expect_bad([self.write("take.txt", "x"), *r], "unknown kind of input '.txt'")
         self.expect_bad([bad_number, *r], "bad_number.csv:3: column 3 (JawOpen): 'x' is not a number")
         self.expect_bad([wrong_header, *r], "wrong_header.csv:1: not a Live Link Face take")
@@ -188,7 +189,7 @@ class BadInputTests(Scratch):
         self.expect_bad([facial, "--requirements", unknown_channel], "jawOpne")
         self.expect_bad([facial, "--requirements", bad_constraint], bad_constraint + ":4")
         os.mkdir(self.path("folder.csv"))
-        self.expect_bad([self.path("folder.csv"), *r], "folder.csv: error: cannot read it: not a regular file")
+        self.expect_bad([self.path("folder.csv"), *r], "folder.csv holds no take (.csv or .blend)")
         short_row = self.write("short_row.csv", header + "00:00:00:00.0,1,0.5\n00:00:00:02.0,1\n")
         self.expect_bad([short_row, *r], "short_row.csv:3: expected 3 comma-separated fields as in the header, found 2")
         with open(facial, encoding="utf-8") as f:

@@ -140,6 +140,7 @@ test("on a worker: findings leave the check tasks green and fail only the gate",
     assert.ok(MIEN_CHECK, "MIEN_CHECK must name the mien-check binary");
     const root = makeShows();
     try {
+        fs.mkdirSync(path.join(root, "qc"));
         const settings = { takes_root: path.join(root, "takes"), requirements: REQUIREMENTS,
                            report_dir: path.join(root, "qc"), mien_check: MIEN_CHECK, threads: 2 };
         // sh010 passes, sh020 has findings, sh030 holds a take that is not one.
@@ -166,6 +167,9 @@ test("on a worker: findings leave the check tasks green and fail only the gate",
         const missing = runJob(submit({ ...settings, shots: "sh010", requirements: path.join(root, "absent.toml") }).tasks);
         assert.equal(missing["check-sh010"].status, 2);
         assert.match(missing["check-sh010"].stderr, /absent\.toml/);
+        const nowhere = runJob(submit({ ...settings, shots: "sh010", report_dir: path.join(root, "no-such-folder") }).tasks);
+        assert.equal(nowhere["check-sh010"].status, 2);
+        assert.match(nowhere["check-sh010"].stderr, /cannot write the report/);
     } finally {
         fs.rmSync(root, { recursive: true, force: true });
     }
