@@ -28,3 +28,13 @@ if(MIEN_NODE)
 else()
   _pipeline_test(pipeline.flamenco "pipeline" sh -c "echo 'node not found: install nodejs (tools/install-deps.sh), then configure again' >&2; exit 1")
 endif()
+
+# The job type on a real Flamenco Manager and Worker, on loopback: only when configured with
+# -DMIEN_FLAMENCO_DIR=DIR, DIR holding flamenco-manager and flamenco-worker built from
+# Flamenco's source (its Go module is not on the Go module proxy, so CI cannot build it).
+set(MIEN_FLAMENCO_DIR "" CACHE PATH "folder with flamenco-manager and flamenco-worker for the end-to-end test")
+if(MIEN_FLAMENCO_DIR)
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  _pipeline_test(pipeline.flamenco.e2e "pipeline;flamenco" Python3::Interpreter ${_pipeline_dir}/flamenco_e2e.py
+                 ${MIEN_FLAMENCO_DIR}/flamenco-manager ${MIEN_FLAMENCO_DIR}/flamenco-worker)
+endif()
