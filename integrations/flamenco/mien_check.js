@@ -27,8 +27,9 @@ const JOB_TYPE = {
     description: "Check facial animation takes (Live Link Face .csv, Blender .blend) against Mien " +
                  "requirements: one task per shot or chunk of takes, then a gate that fails the job when QC fails",
     settings: [
-        { key: "takes_root", type: "string", subtype: "dir_path", required: true,
-          description: "Folder of the takes; each shot is a folder in it" },
+        { key: "takes_root", type: "string", subtype: "dir_path",
+          description: "Folder of the takes; each shot is a folder in it (needed for 'shots' and for " +
+                       "relative paths in 'takes')" },
         { key: "shots", type: "string",
           description: "Shot folders under takes_root, one task each, separated by spaces (quote names " +
                        "with spaces). Leave empty to check the take files of the 'takes' setting" },
@@ -112,12 +113,17 @@ function checkUnits(settings) {
         return stem;
     };
     if (shots.length > 0) {
+        if (!root) throw "Mien Check: shots are folders under takes_root, which is not given";
         return shots.map((shot) => {
             const name = unique(shot);
             return { name: name, inputs: [path.join(root, shot)], report: name };
         });
     }
-    const takes = shellSplit(settings.takes).map((take) => isAbsolute(take) ? take : path.join(root, take));
+    const takes = shellSplit(settings.takes).map((take) => {
+        if (isAbsolute(take)) return take;
+        if (!root) throw `Mien Check: the take ${take} is a relative path, and takes_root is not given`;
+        return path.join(root, take);
+    });
     if (takes.length == 0) throw "Mien Check: nothing to check: give shot folders ('shots') or take files ('takes')";
     const chunkSize = Math.max(1, Math.floor(settings.chunk_size) || 1);
     const chunks = [];

@@ -869,7 +869,7 @@ int main(int argc, char** argv) {
     std::optional<double> fps;
     bool all = false;
     int samples_per_frame = 4;
-    app.add_option("INPUT", inputs, "takes and scenes to check: .csv (Live Link Face) or .blend")->required();
+    app.add_option("INPUT", inputs, "takes and scenes to check: .csv (Live Link Face), .blend, or folders of them")->required();
     app.add_option("--requirements,-r", requirement_files, "requirement file (TOML); repeat the option for more (not with --gate)")
         ->allow_extra_args(false);
     app.add_option("--object", object, "the object whose shape keys a .blend is checked on (default: the only one animated)");

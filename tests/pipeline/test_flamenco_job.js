@@ -88,6 +88,12 @@ test("take files are checked in chunks; relative ones under takes_root, absolute
     assert.equal(new Set(checks.map((t) => argAfter(execOf(t).args, "--json"))).size, 3);
 });
 
+test("the current blend file alone, as the Blender add-on submits it", () => {
+    const { tasks } = submit({ takes: "/projects/sh010/anim.blend", requirements: "/r.toml", report_dir: "/qc" });
+    assert.deepEqual(tasks.map((t) => t.name), ["check-anim", "qc-gate"]);
+    assert.equal(execOf(tasks[0]).args[0], "/projects/sh010/anim.blend");
+});
+
 test("settings left out of a submission take the job type's defaults", () => {
     const { tasks } = submit({ takes_root: "/t", takes: "1.csv 2.csv 3.csv", requirements: "/r.toml", report_dir: "/qc" });
     const defaults = Object.fromEntries(loaded.jobType.settings.map((s) => [s.key, s.default]));
@@ -103,6 +109,8 @@ test("a submission that cannot be checked is refused with a message", () => {
     assert.throws(() => submit({ ...base, report_dir: "" }), /no report folder/);
     assert.throws(() => submit({ ...base, shots: "", takes: "" }), /nothing to check/);
     assert.throws(() => submit({ ...base, shots: "'sh010" }), /closing quote/);
+    assert.throws(() => submit({ ...base, takes_root: "" }), /takes_root, which is not given/);
+    assert.throws(() => submit({ ...base, takes_root: "", shots: "", takes: "a.csv" }), /a\.csv is a relative path/);
 });
 
 // ---- the compiled job run by a stand-in worker ---------------------------------------------
