@@ -114,13 +114,17 @@ void run_in_order(size_t n, unsigned jobs, const std::function<void(size_t)>& wo
             finished_one.notify_one();
         }
     };
-    std::vector<std::jthread> pool;
-    for (size_t t = 0; t < threads; ++t) pool.emplace_back(worker);
-    // The pool is joined on every way out (jthread), after `stop` ends the work not yet begun.
-    struct StopOnExit {
+    // On every way out, work not yet begun is called off and the pool is joined. (std::thread,
+    // not std::jthread, which not every standard library the release builds use provides.)
+    struct Pool {
         std::atomic<bool>& stop;
-        ~StopOnExit() { stop = true; }
-    } stop_on_exit{stop};
+        std::vector<std::thread> threads;
+        ~Pool() {
+            stop = true;
+            for (auto& t : threads) t.join();
+        }
+    } pool{stop, {}};
+    for (size_t t = 0; t < threads; ++t) pool.threads.emplace_back(worker);
     for (size_t i = 0; i < n; ++i) {
         std::exception_ptr failure;
         {
