@@ -201,7 +201,7 @@ int run_gate(const std::vector<std::string>& reports, const BatchOptions& option
         std::string problem;
         std::ifstream in(path);
         if (!in) {
-            problem = fs::exists(path) ? "cannot read it" : "no such file (did its check run?)";
+            problem = fs::exists(path) ? "cannot read the report" : "no report: no such file (did its check run?)";
         } else {
             try {
                 report = json::parse(in);
@@ -213,7 +213,7 @@ int run_gate(const std::vector<std::string>& reports, const BatchOptions& option
             }
         }
         if (!problem.empty()) {
-            merged["inputs"].push_back(json{{"input", path}, {"kind", "report"}, {"status", "error"}, {"error", "report " + problem}});
+            merged["inputs"].push_back(json{{"input", path}, {"kind", "report"}, {"status", "error"}, {"error", problem}});
             continue;
         }
         for (auto& entry : report["inputs"]) merged["inputs"].push_back(std::move(entry));

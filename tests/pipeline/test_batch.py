@@ -238,8 +238,8 @@ class FarmModes(unittest.TestCase):
             f.write('{"tool": "something else"}')
         rc, out, err = run("--gate", self.path("good.json"), self.path("missing.json"), self.path("other.json"))
         self.assertEqual(rc, 2)
-        self.assertIn("missing.json: error: report no such file (did its check run?)", err)
-        self.assertIn("other.json: error: report not a mien-check --json report", err)
+        self.assertIn("missing.json: error: no report: no such file (did its check run?)", err)
+        self.assertIn("other.json: error: not a mien-check --json report", err)
         self.assertIn("3 inputs: 1 pass, 0 with violations (0 in all), 2 bad", out)
 
 
