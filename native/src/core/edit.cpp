@@ -49,12 +49,59 @@ Edit::Edit(Model& model, std::vector<CpId> grabbed, BlockingPolicy policy) : Edi
         explain(t, v, true);
         return;
     }
+    shave_bands();
+    base_mark_ = store_.mark();
     for (size_t i = 0; i < grabbed_.size(); ++i) {
         const ControlPoint& p = model.cp(grabbed_[i]);
         bands_[i] = {store_.interval(p.time_var), store_.interval(p.value_var)};
     }
     for (VarId v : free_vars_)
         if (store_.is_point(v)) frozen_.push_back(v);
+}
+
+// Interval propagation reasons one constraint at a time, so where constraints interact (a sum
+// and a ratio over the same keys) a grabbed key's domain can be wider than any repair. Its ends
+// are shaved: a part [lo, x] (or [x, hi]) on which propagation fails has no repair and is cut;
+// the largest such part is found by bisection, since a part inside a failing one fails too.
+void Edit::shave_bands() {
+    auto fails = [this](VarId v, int64_t lo, int64_t hi) {
+        const size_t mark = store_.mark();
+        bool failed = !store_.narrow(v, lo, hi);
+        if (!failed) {
+            propagator_.enqueue_var(v);
+            failed = propagator_.run(store_) != kNoConstraint;
+        }
+        store_.undo(mark);
+        return failed;
+    };
+    for (VarId v : set_vars_) {
+        const int64_t lo = store_.lo(v), hi = store_.hi(v);
+        if (lo == hi) continue;
+        int64_t new_lo = lo, new_hi = hi;
+        if (fails(v, lo, lo)) {  // [lo, a] fails, [lo, b] does not
+            int64_t a = lo, b = hi;
+            while (b - a > 1) {
+                const int64_t mid = a + (b - a) / 2;
+                (fails(v, lo, mid) ? a : b) = mid;
+            }
+            new_lo = b;
+        }
+        // Propagation is incomplete: both ends can fail while the whole passes. Then nothing
+        // is cut; the search decides.
+        if (new_lo > lo && fails(v, new_lo, hi)) continue;
+        if (new_lo < hi && fails(v, hi, hi)) {  // [a, hi] fails, [b, hi] does not
+            int64_t a = hi, b = new_lo;
+            while (a - b > 1) {
+                const int64_t mid = b + (a - b) / 2;
+                (fails(v, mid, hi) ? a : b) = mid;
+            }
+            new_hi = b;
+        }
+        if (new_lo == lo && new_hi == hi) continue;
+        store_.narrow(v, new_lo, new_hi);
+        propagator_.enqueue_var(v);
+        propagator_.run(store_);  // cannot fail: the cut parts held no solution
+    }
 }
 
 bool Edit::is_set(VarId v) const { return std::find(set_vars_.begin(), set_vars_.end(), v) != set_vars_.end(); }

@@ -84,6 +84,7 @@ private:
 
     explicit Edit(Model& model);
     void collect_free(BlockingPolicy policy);
+    void shave_bands();
     Outcome try_positions(const std::vector<int64_t>& times, const std::vector<int64_t>& values);
     Outcome search_from(const std::vector<int64_t>& times, const std::vector<int64_t>& values, bool keep_free_times);
     void explain(const std::vector<int64_t>& times, const std::vector<int64_t>& values, bool at_grab);

@@ -5,6 +5,7 @@
 
 #include "core/conflict.hpp"
 #include "core/edit.hpp"
+#include "core/expr.hpp"
 #include "helpers.hpp"
 #include "mien/mien.h"
 
@@ -132,6 +133,39 @@ TEST(Explanations, AValueDragAlongASpeedLimitedChainIsRepairedWithNothingBlocked
             EXPECT_DOUBLE_EQ(m.cp_value(cps[n / 2]), target);
         }
     }
+}
+
+// Two keys with left + right = 1 and right / left = 1: each constraint alone leaves the whole
+// of [0, 1]; together only 0.5. The band shows what a repair can reach, so a drag clamped to
+// its edge is repaired, not refused.
+TEST(Bands, AreShavedWherePropagationAloneLeavesThemWide) {
+    Model m;
+    ChannelId left = m.add_channel("mouthSmileLeft", 0, 1, 0);
+    ChannelId right = m.add_channel("mouthSmileRight", 0, 1, 0);
+    const CpId l = m.set_cps(left, std::vector<double>{10}, std::vector<double>{0.5})[0];
+    const CpId r = m.set_cps(right, std::vector<double>{10}, std::vector<double>{0.5})[0];
+    auto sum = std::make_shared<Expr>();
+    sum->binary(ExprOp::Add, sum->variable(0), sum->variable(1));
+    ConstraintPattern p = testing::pattern(ConstraintKind::General, {V(0), V(1)}, {1, 1});
+    p.expr = sum;
+    RequirementInfo info;
+    info.name = "smile sum";
+    info.set = "test";
+    Template t;
+    t.tuples = TupleKind::Fixed;
+    t.cps = {l, r};
+    t.patterns.push_back(p);
+    m.add_requirement(info, t);
+    fixed(m, "smile ratio", {r, l}, ConstraintKind::Ratio, {V(0), V(1)}, {1, 1});
+
+    Edit edit(m, {l}, {0, 0});
+    ASSERT_TRUE(edit.grab_ok());
+    EXPECT_NEAR(edit.bands()[0].value.lo, 0.5, 1e-4);
+    EXPECT_NEAR(edit.bands()[0].value.hi, 0.5, 1e-4);
+    const double at[] = {10}, up[] = {1.0};
+    ASSERT_TRUE(edit.update(at, up, false, nullptr)) << "clamped to the band: " << edit.conflict().message;
+    edit.commit();
+    EXPECT_TRUE(testing::all_satisfied(m));
 }
 
 }  // namespace
