@@ -2,9 +2,8 @@
 """Mien: keeps facial shape-key animation inside declared requirements while you edit it.
 
 Constraint-based facial animation after Zs. Ruttkay (CWI INS-R9907, 1999). The engine is libmien
-(C++, loaded with ctypes by engine.py); this package is the Blender side: mapping shape-key
-F-curves to channels, live enforcement of edits, the Graph Editor overlay, the sidebar panel,
-Check and Repair, and persistence in the .blend.
+(C++, loaded with ctypes by engine.py); this package is the Blender side. docs/design.md says
+which module holds what.
 """
 
 bl_info = {
@@ -21,16 +20,18 @@ bl_info = {
 
 if "bpy" in locals():
     import importlib
-    for _m in ("engine", "compat", "logic", "session", "runtime", "props", "ops", "ui", "draw"):
+    for _m in ("engine", "compat", "curves", "keydiff", "persistence", "enforcement", "session",
+               "sessions", "checking", "handlers", "props", "ops", "ui", "overlay"):
         if _m in locals():
             importlib.reload(locals()[_m])
 
 import bpy  # noqa: E402
 
 from . import engine  # noqa: E402
-from . import compat, logic, session, runtime, props, ops, ui, draw  # noqa: E402,F401
+from . import (compat, curves, keydiff, persistence, enforcement, session,  # noqa: E402,F401
+               sessions, checking, handlers, props, ops, ui, overlay)
 
-_modules = (props, ops, ui, draw, runtime)
+_modules = (props, ops, ui, overlay, handlers)
 
 
 def register():

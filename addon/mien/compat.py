@@ -11,7 +11,7 @@ Shape-key animation lives on the Key datablock: ``key.animation_data.action``.
 This module imports nothing but bpy (and gpu, bpy_extras when used) and nothing of the add-on,
 so the scripts that run inside Blender without the add-on (mien_check_export.py, the test scene
 scripts) import this file on its own (``import compat`` with this folder on sys.path, or as
-mien_compat.py beside mien_check_export.py).
+mien_compat.py beside mien_check_export.py, with curves.py as mien_curves.py).
 """
 
 import bpy
@@ -212,11 +212,6 @@ def key_fcurves(key):
     return list(coll) if coll is not None else []
 
 
-def key_action(key):
-    ad = key.animation_data if key else None
-    return ad.action if ad else None
-
-
 def find_fcurve(key, data_path, index=0):
     coll = fcurve_collection(key)
     if coll is None:
@@ -287,9 +282,3 @@ def overlay_size(shader, primitive, size):
         gpu.state.point_size_set(size)
         return lambda: gpu.state.point_size_set(1.0)
     return lambda: None
-
-
-def temp_override(context, **kw):
-    """context.temp_override (3.2+)."""
-    return context.temp_override(**kw)
-

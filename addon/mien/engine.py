@@ -267,10 +267,6 @@ def abi_version():
     return int(lib().mien_abi_version())
 
 
-def last_error():
-    return lib().mien_last_error().decode("utf-8", "replace")
-
-
 def _c_array(values, typecode, ctype):
     """A ctypes array over the numbers in `values`, in bulk: an array(typecode) is used as it
     is, any other sequence is converted to one (the ctypes array keeps it alive)."""
@@ -304,6 +300,15 @@ def _i32buf(values, keep):
     return _array_ptr(values, keep, "i", c_int32)
 
 
+# Native objects alive, by kind: what the leak tests count after failing calls.
+_live = {"models": 0, "edits": 0}
+
+
+def live_objects():
+    """{"models": n, "edits": m}: the mien_model and mien_edit objects not yet destroyed."""
+    return dict(_live)
+
+
 def policy_struct(flags=BLOCK_LOCAL, window=24.0):
     return BlockingPolicy(int(flags), float(window))
 
@@ -324,6 +329,7 @@ class Model:
         self._lib = L
         self._h = _P()
         self._check("mien_model_create", L.mien_model_create(byref(opts), byref(self._h)))
+        _live["models"] += 1
 
     # ---- plumbing ----
     def _check(self, fn, status):
@@ -343,20 +349,15 @@ class Model:
         text = self._string(fn_name)
         return json.loads(text) if text else {}
 
-    @property
-    def handle(self):
-        return self._h
-
     def close(self):
-        if self._h:
-            self._lib.mien_model_destroy(self._h)
-            self._h = _P()
+        h, self._h = self._h, None
+        if h:
+            self._lib.mien_model_destroy(h)
+            _live["models"] -= 1
 
     def __del__(self):
-        try:
+        if getattr(self, "_h", None):  # not when mien_model_create failed
             self.close()
-        except Exception:
-            pass
 
     # ---- channels and CPs ----
     def channel_add(self, name, value_min, value_max, neutral):
@@ -368,11 +369,6 @@ class Model:
     def channel_count(self):
         out = c_int32()
         self._check("mien_channel_count", self._lib.mien_channel_count(self._h, byref(out)))
-        return out.value
-
-    def channel_find(self, name):
-        out = c_int32()
-        self._check("mien_channel_find", self._lib.mien_channel_find(self._h, name.encode(), byref(out)))
         return out.value
 
     def channel_name(self, channel):
@@ -405,11 +401,6 @@ class Model:
             self._h, channel, _dbl(times), _dbl(values), n, ids))
         return list(ids[:n])
 
-    def cp_channel(self, cp):
-        out = c_int32()
-        self._check("mien_cp_channel", self._lib.mien_cp_channel(self._h, cp, byref(out)))
-        return out.value
-
     def cp_get(self, cp):
         t, v = c_double(), c_double()
         self._check("mien_cp_get", self._lib.mien_cp_get(self._h, cp, byref(t), byref(v)))
@@ -418,13 +409,6 @@ class Model:
     # ---- feasibility ----
     def propagate(self):
         self._check("mien_model_propagate", self._lib.mien_model_propagate(self._h))
-
-    def channel_get_feasible(self, channel):
-        n = self.channel_cp_count(channel)
-        arrs = [(c_double * max(n, 1))() for _ in range(4)]
-        self._check("mien_channel_get_feasible",
-                    self._lib.mien_channel_get_feasible(self._h, channel, *arrs, n))
-        return tuple(list(a[:n]) for a in arrs)
 
     # ---- edits ----
     def drag_begin(self, cps, flags=BLOCK_LOCAL, window=24.0):
@@ -515,19 +499,8 @@ class Model:
         self._check("mien_source_posed",
                     self._lib.mien_source_posed(self._h, source.encode(), int(bool(posed))))
 
-    def requirement_posed(self, rid, posed):
-        self._check("mien_requirement_posed",
-                    self._lib.mien_requirement_posed(self._h, rid, int(bool(posed))))
-
-    def requirement_remove(self, rid):
-        self._check("mien_requirement_remove", self._lib.mien_requirement_remove(self._h, rid))
-
     def requirements(self):
         return self._json("mien_requirements_json")
-
-    def rig_map(self, canonical, channel_name):
-        self._check("mien_rig_map", self._lib.mien_rig_map(self._h, canonical.encode(),
-                                                           channel_name.encode()))
 
     def local_add(self, name, kind, cps, lo, hi, flags=BLOCK_LOCAL, window=24.0):
         pol = policy_struct(flags, window)
@@ -552,19 +525,12 @@ class Model:
             self._h, name.encode(), start, choice, seed, intensity, byref(pol), byref(out)))
         return out.value
 
-    def action_remove(self, action):
-        self._check("mien_action_remove", self._lib.mien_action_remove(self._h, action))
-
     def actions(self):
         return self._json("mien_actions_json")
 
     # ---- checking ----
     def check(self):
         return self._json("mien_check_json")
-
-    def check_samples(self, channel, times, values):
-        self._check("mien_check_samples", self._lib.mien_check_samples(
-            self._h, channel, _dbl(times), _dbl(values), len(times)))
 
     def check_curves(self, curves):
         """Between-key check from F-curves, every channel in one mien_check_curves call: the
@@ -604,6 +570,7 @@ class Edit:
         self._lib = model._lib
         self._h = handle
         self.grabbed = grabbed
+        _live["edits"] += 1
 
     def _check(self, fn, status):
         self.model._check(fn, status)
@@ -649,18 +616,26 @@ class Edit:
         return {cps[i]: (ts[i], vs[i]) for i in range(k)}
 
     def commit(self):
-        h = self._h
-        self._h = _P()
-        st = self._lib.mien_edit_commit(h)
-        self._check("mien_edit_commit", st)
+        """Write the result into the model. The edit is gone afterwards, committed or not: a
+        failed commit (raising MienError) leaves the model unchanged and destroys the edit."""
+        if not self._h:
+            raise MienError("mien_edit_commit", ERROR_INVALID_ARGUMENT,
+                            "the edit was committed or cancelled already")
+        status = self._lib.mien_edit_commit(self._h)
+        if status == OK:  # mien_edit_commit destroyed it
+            self._h = None
+            _live["edits"] -= 1
+            return
+        try:
+            self._check("mien_edit_commit", status)
+        finally:
+            self.cancel()
 
     def cancel(self):
-        if self._h:
-            self._lib.mien_edit_cancel(self._h)
-            self._h = _P()
+        h, self._h = self._h, None
+        if h:
+            self._lib.mien_edit_cancel(h)
+            _live["edits"] -= 1
 
     def __del__(self):
-        try:
-            self.cancel()
-        except Exception:
-            pass
+        self.cancel()

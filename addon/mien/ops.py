@@ -1,37 +1,31 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Operators (F3 search finds them under "Mien")."""
-
-import array
-import json
-import os
+"""Operators (F3 search finds them under "Mien"): each gathers its settings, calls the session or
+checking.py, and reports the outcome."""
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
-from . import engine, logic, runtime
-from .session import read_fcurve
-
-SAMPLES_PER_SEGMENT = 8
+from . import checking, engine, sessions
 
 
 def _session_or_report(op, context):
     if not engine.available():
         op.report({'ERROR'}, engine.load_error())
         return None
-    obj = runtime.target_object(context)
+    obj = sessions.target_object(context)
     if obj is None:
         op.report({'ERROR'}, "Mien works on the active object's shape keys: select a mesh "
                              "with shape keys")
         return None
-    s = runtime.get_session(context)
+    s = sessions.get_session(context)
     if s is None:
-        op.report({'ERROR'}, "Mien could not read %s: %s" % (obj.name, runtime.session_error(obj)))
+        op.report({'ERROR'}, "Mien could not read %s: %s" % (obj.name, sessions.session_error(obj)))
     return s
 
 
 def _poll(context):
-    return engine.available() and runtime.target_object(context) is not None
+    return engine.available() and sessions.target_object(context) is not None
 
 
 def _conflict_text(e):
@@ -53,10 +47,8 @@ def _remember_conflict(context, e):
 
 
 def _after_model_change(s):
-    s._resync_all_from_model()
-    s.version += 1
-    s.save_state()
-    runtime.tag_redraw()
+    s.model_changed()
+    sessions.tag_redraw()
 
 
 class MIEN_OT_reload_library(bpy.types.Operator):
@@ -66,7 +58,7 @@ class MIEN_OT_reload_library(bpy.types.Operator):
     bl_options = {'REGISTER'}
 
     def execute(self, context):
-        runtime.drop_sessions()
+        sessions.drop_sessions()
         engine.unload()
         if engine.load():
             self.report({'INFO'}, "Mien %s loaded from %s" % (engine.version_string(),
@@ -94,7 +86,7 @@ class MIEN_OT_load_requirements(bpy.types.Operator, ImportHelper):
         s = _session_or_report(self, context)
         if s is None:
             return {'CANCELLED'}
-        runtime.flush(context)
+        sessions.flush()
         try:
             s.model.requirements_load_file(bpy.path.abspath(self.filepath))
         except engine.MienError as e:
@@ -134,7 +126,7 @@ class MIEN_OT_load_requirements_text(bpy.types.Operator):
         if t is None:
             self.report({'ERROR'}, "No text datablock named %r" % self.text)
             return {'CANCELLED'}
-        runtime.flush(context)
+        sessions.flush()
         try:
             s.model.requirements_load_string(t.as_string(), t.name)
         except engine.MienError as e:
@@ -167,7 +159,7 @@ class MIEN_OT_pose_set(bpy.types.Operator):
         s = _session_or_report(self, context)
         if s is None:
             return {'CANCELLED'}
-        runtime.flush(context)
+        sessions.flush()
         try:
             s.model.set_posed(self.set_name, self.posed)
         except engine.MienError as e:
@@ -194,7 +186,7 @@ class MIEN_OT_pose_source(bpy.types.Operator):
         s = _session_or_report(self, context)
         if s is None:
             return {'CANCELLED'}
-        runtime.flush(context)
+        sessions.flush()
         try:
             s.model.source_posed(self.source, self.posed)
         except engine.MienError as e:
@@ -249,7 +241,7 @@ class MIEN_OT_insert_expression(bpy.types.Operator):
         s = _session_or_report(self, context)
         if s is None:
             return {'CANCELLED'}
-        runtime.flush(context)
+        sessions.flush()
         props = context.scene.mien
         flags, window = s.policy()
         choice = engine.CHOICE_RANDOM if props.expression_choice == 'RANDOM' else engine.CHOICE_DEFAULT
@@ -320,7 +312,7 @@ class MIEN_OT_add_local_constraint(bpy.types.Operator):
         return _poll(context)
 
     def _points(self, context):
-        s = runtime.get_session(context)
+        s = sessions.get_session(context)
         if s is None:
             return None, []
         cps = s.selected_cps()
@@ -329,7 +321,7 @@ class MIEN_OT_add_local_constraint(bpy.types.Operator):
         return s, pts
 
     def invoke(self, context, event):
-        runtime.flush(context)
+        sessions.flush()
         _s, pts = self._points(context)
         arity = engine.LOCAL_ARITY[_KIND_CODE[self.kind]]
         if arity > 0 and len(pts) == arity:
@@ -342,7 +334,7 @@ class MIEN_OT_add_local_constraint(bpy.types.Operator):
         s = _session_or_report(self, context)
         if s is None:
             return {'CANCELLED'}
-        runtime.flush(context)
+        sessions.flush()
         s, pts = self._points(context)
         code = _KIND_CODE[self.kind]
         arity = engine.LOCAL_ARITY[code]
@@ -368,90 +360,6 @@ class MIEN_OT_add_local_constraint(bpy.types.Operator):
         return {'FINISHED'}
 
 
-def _fill_violations(props, report, session):
-    props.violations.clear()
-    for v in report.get("violations", []):
-        item = props.violations.add()
-        item.requirement = str(v.get("requirement", ""))
-        item.source = str(v.get("source", ""))
-        item.set_name = str(v.get("set", ""))
-        item.scope = str(v.get("scope", ""))
-        item.kind = str(v.get("kind", ""))
-        chans = v.get("channels", [])
-        item.channels = ", ".join(str(c) for c in chans)
-        frames = v.get("frames", [])
-        item.frames = ", ".join("%g" % f for f in frames[:6]) + (" ..." if len(frames) > 6 else "")
-        item.frames_json = json.dumps(frames)
-        item.cps_json = json.dumps(v.get("cps", []))
-        try:
-            item.measured = float(v.get("measured", 0.0))
-        except (TypeError, ValueError):
-            item.measured = 0.0
-        allowed = v.get("allowed", [0.0, 0.0]) or [0.0, 0.0]
-        try:
-            item.allowed_lo, item.allowed_hi = float(allowed[0]), float(allowed[1])
-        except (TypeError, ValueError, IndexError):
-            pass
-    props.checked = int(report.get("checked", 0))
-    props.violations_index = -1
-
-
-def sample_between_keys(s, channels, progress=None):
-    """Send the curves of these channels between their keys to the engine (one
-    mien_check_curves call): the next check reports each exact Bezier peak."""
-    def curve_of(ch):
-        """One channel's F-curve for engine.Model.check_curves, read with foreach_get: the keys,
-        and the handles and interpolation of its segments. Bezier segments are evaluated exactly by
-        the engine; easing segments (BACK, ELASTIC, ...) are sampled here with fc.evaluate, and so is
-        every segment of a curve whose F-modifiers change it. None when nothing can leave the
-        straight line between its keys."""
-        fc = ch.fcurve
-        kp = fc.keyframe_points
-        n = len(kp)
-        if n < 2:
-            return None
-        co, _, hl, hr = read_fcurve(fc)
-        interp = array.array("i", bytes(4 * n))
-        kp.foreach_get("interpolation", interp)
-        modified = any(not m.mute for m in fc.modifiers)
-        curved = [j for j in range(n - 1) if modified or interp[j] > engine.INTERP_LINEAR]
-        if not curved:
-            return None
-        samples = array.array("d")
-        for j in curved:
-            if not modified and interp[j] == engine.INTERP_BEZIER:
-                continue
-            t0, t1 = co[2 * j], co[2 * j + 2]
-            for k in range(1, SAMPLES_PER_SEGMENT):
-                t = t0 + (t1 - t0) * k / SAMPLES_PER_SEGMENT
-                samples.append(t)
-                samples.append(fc.evaluate(t))
-        if modified:
-            return (ch.cid, co, None, None, None, samples)
-        return (ch.cid, co, hl, hr, interp, samples)
-
-    curves = []
-    for k, i in enumerate(channels):
-        ch = s.channels[i]
-        if ch.fcurve is not None and ch.good is not None and ch.good.n >= 2:
-            curve = curve_of(ch)
-            # without a curve, the channel's samples of an earlier call are removed
-            curves.append(curve if curve is not None else (ch.cid, ch.good.co, None, None, None, None))
-        if progress:
-            progress(k + 1, len(channels))
-    s.model.check_curves(curves)
-
-
-def run_check(s, props, progress=None):
-    runtime.flush()
-    s.resolve()
-    todo = [i for i, ch in enumerate(s.channels) if ch.fcurve is not None]
-    sample_between_keys(s, todo, progress)
-    report = s.model.check()
-    _fill_violations(props, report, s)
-    return report
-
-
 class MIEN_OT_check(bpy.types.Operator):
     """List every violated requirement of the active object's shape-key animation"""
     bl_idname = "mien.check"
@@ -468,24 +376,18 @@ class MIEN_OT_check(bpy.types.Operator):
         s = _session_or_report(self, context)
         if s is None:
             return {'CANCELLED'}
-        wm = context.window_manager
-        wm.progress_begin(0, 100)
+        sessions.flush()
         try:
-            report = run_check(s, context.scene.mien,
-                               lambda k, n: wm.progress_update(int(100 * k / max(n, 1))))
+            report = checking.run_check(s, context.scene.mien)
         except engine.MienError as e:
             self.report({'ERROR'}, e.message)
             return {'CANCELLED'}
-        finally:
-            wm.progress_end()
         self._report(report)
         return {'FINISHED'}
 
     def _report(self, report):
-        n = len(report.get("violations", []))
-        self.report({'WARNING'} if n else {'INFO'},
-                    "%d violation%s (%d constraints checked)" % (n, "" if n == 1 else "s",
-                                                                 report.get("checked", 0)))
+        n, text = checking.check_summary(report)
+        self.report({'WARNING'} if n else {'INFO'}, text)
 
     def invoke(self, context, event):
         if context.window is None:
@@ -493,10 +395,10 @@ class MIEN_OT_check(bpy.types.Operator):
         s = _session_or_report(self, context)
         if s is None:
             return {'CANCELLED'}
-        runtime.flush(context)
+        sessions.flush()
         s.resolve()
         self._s = s
-        self._todo = [i for i, ch in enumerate(s.channels) if ch.fcurve is not None]
+        self._todo = checking.checked_channels(s)
         self._k = 0
         wm = context.window_manager
         wm.progress_begin(0, max(len(self._todo), 1))
@@ -516,7 +418,7 @@ class MIEN_OT_check(bpy.types.Operator):
             for _ in range(4):  # a few channels per tick keeps the window responsive
                 if self._k >= len(self._todo):
                     break
-                sample_between_keys(self._s, [self._todo[self._k]])
+                checking.sample_between_keys(self._s, [self._todo[self._k]])
                 self._k += 1
                 wm.progress_update(self._k)
             if self._k < len(self._todo):
@@ -526,10 +428,10 @@ class MIEN_OT_check(bpy.types.Operator):
             self._finish(context)
             self.report({'ERROR'}, e.message)
             return {'CANCELLED'}
-        _fill_violations(context.scene.mien, report, self._s)
+        checking.fill_violations(context.scene.mien, report)
         self._finish(context)
         self._report(report)
-        runtime.tag_redraw()
+        sessions.tag_redraw()
         return {'FINISHED'}
 
     def _finish(self, context):
@@ -538,91 +440,6 @@ class MIEN_OT_check(bpy.types.Operator):
             wm.event_timer_remove(self._timer)
             self._timer = None
         wm.progress_end()
-
-
-def jump_to_violation(context, item):
-    """Go to the violation's first frame and select exactly its keys in the Graph Editor."""
-    s = runtime.get_session(context)
-    frames = json.loads(item.frames_json or "[]")
-    if frames:
-        context.scene.frame_set(int(round(min(frames))))
-    if s is None:
-        return
-    runtime.flush(context)
-    s.resolve()
-    cps = set(json.loads(item.cps_json or "[]"))
-    names = [c.strip() for c in item.channels.split(",") if c.strip()]
-    wanted_channels = set()
-    final = []
-    for cp in cps:
-        if cp in s.cp_channel:
-            wanted_channels.add(s.cp_channel[cp])
-    for i, ch in enumerate(s.channels):
-        if ch.fcurve is None or ch.good is None:
-            continue
-        n = ch.good.n
-        sel = [False] * n
-        for j, cp in enumerate(ch.good.ids):
-            if cp in cps:
-                sel[j] = True
-        if not cps and ch.name in names and frames:
-            fs = set(logic.f32(f) for f in frames)
-            for j in range(n):
-                if ch.good.co[2 * j] in fs:
-                    sel[j] = True
-        final.append((ch, sel))
-        ch.fcurve.select = any(sel) or i in wanted_channels
-        # for framing the view: the violating keys and their neighbours within VIEW_MARGIN frames
-        lo_t, hi_t = None, None
-        for j in range(n):
-            if sel[j]:
-                t = ch.good.co[2 * j]
-                lo_t = t if lo_t is None else min(lo_t, t)
-                hi_t = t if hi_t is None else max(hi_t, t)
-        view = list(sel)
-        if lo_t is not None:
-            for j in range(n):
-                if lo_t - VIEW_MARGIN <= ch.good.co[2 * j] <= hi_t + VIEW_MARGIN:
-                    view[j] = True
-        _select_keys(ch.fcurve, view)
-    if final:
-        _frame_selected_keys(context)
-    for ch, sel in final:  # the selection the user gets: exactly the violation's keys
-        _select_keys(ch.fcurve, sel)
-        ch.good.sel = array.array("b", [1 if x else 0 for x in sel])
-        ch.shown.sel = array.array("b", ch.good.sel)
-    runtime.tag_redraw()
-
-
-VIEW_MARGIN = 30.0  # frames shown around a violation when jumping to it
-
-
-def _select_keys(fc, sel):
-    kp = fc.keyframe_points
-    kp.foreach_set("select_control_point", sel)
-    kp.foreach_set("select_left_handle", sel)
-    kp.foreach_set("select_right_handle", sel)
-
-
-def _frame_selected_keys(context):
-    """Scroll and zoom every Graph Editor onto the selected keys: on a long take the violation
-    would otherwise be a few pixels of a zoomed-out view. True if some editor was framed."""
-    framed = False
-    wm = context.window_manager
-    for win in wm.windows:
-        for area in win.screen.areas:
-            if area.type != 'GRAPH_EDITOR':
-                continue
-            region = next((r for r in area.regions if r.type == 'WINDOW'), None)
-            if region is None:
-                continue
-            try:
-                with context.temp_override(window=win, area=area, region=region):
-                    bpy.ops.graph.view_selected()
-                framed = True
-            except RuntimeError as e:  # e.g. no window in background mode
-                print("Mien: could not frame the violation: %s" % e)
-    return framed
 
 
 class MIEN_OT_jump_to_violation(bpy.types.Operator):
@@ -642,7 +459,9 @@ class MIEN_OT_jump_to_violation(bpy.types.Operator):
         if self.index >= len(props.violations):
             self.report({'ERROR'}, "No violation %d (run Check first)" % self.index)
             return {'CANCELLED'}
-        jump_to_violation(context, props.violations[self.index])
+        sessions.flush()
+        checking.jump_to_violation(context, sessions.get_session(context), props.violations[self.index])
+        sessions.tag_redraw()
         return {'FINISHED'}
 
 
@@ -673,48 +492,20 @@ keys here too"""
         s = _session_or_report(self, context)
         if s is None:
             return {'CANCELLED'}
-        runtime.flush(context)
-        props = context.scene.mien
+        sessions.flush()
         # The local window is measured from dragged keys, which a repair has none of.
-        flags, _window, _enabled = runtime.policy_of(context.scene)
-        keep = flags & (engine.BLOCK_KEEP_TIMING | engine.BLOCK_KEEP_VALUES | engine.BLOCK_LEFT_TO_RIGHT)
+        flags, _window, _enabled = sessions.policy_of(context.scene)
         try:
-            edit = s.model.solve_keeping(keep, float(context.scene.frame_current))
+            summary = checking.repair(s, context.scene.mien, flags, context.scene.frame_current,
+                                      self.dry_run)
         except engine.MienError as e:
             _remember_conflict(context, e)
             self.report({'ERROR'}, "No animation meets every posed requirement%s: %s" % (
-                " with the protected keys kept" if keep else "", _conflict_text(e)))
+                " with the protected keys kept" if flags & checking.REPAIR_KEEP else "",
+                _conflict_text(e)))
             return {'CANCELLED'}
-        try:
-            changes = edit.changes()
-            lines = {}
-            for cp, (t, v) in changes.items():
-                i = s.cp_channel.get(cp)
-                if i is None:
-                    continue
-                t0, v0 = s.channels[i].good.pos(cp)
-                ln = lines.setdefault(i, [0, 0.0, 0.0])
-                ln[0] += 1
-                ln[1] = max(ln[1], abs(t - t0))
-                ln[2] = max(ln[2], abs(v - v0))
-            props.repair_lines.clear()
-            for i in sorted(lines):
-                item = props.repair_lines.add()
-                item.channel = s.channels[i].name
-                item.keys, item.largest_time, item.largest_value = lines[i]
-            props.repair_summary = "%s %d key%s in %d channel%s" % (
-                "Repair would change" if self.dry_run else "Repair changed", len(changes),
-                "" if len(changes) == 1 else "s", len(lines), "" if len(lines) == 1 else "s")
-            if self.dry_run:
-                edit.cancel()
-            else:
-                s.apply_edit(edit)
-                props.violations.clear()
-                props.checked = -1
-        finally:
-            edit.cancel()
-        self.report({'INFO'}, props.repair_summary)
-        runtime.tag_redraw()
+        self.report({'INFO'}, summary)
+        sessions.tag_redraw()
         return {'FINISHED'}
 
 
@@ -725,7 +516,7 @@ class MIEN_OT_finish_edit(bpy.types.Operator):
     bl_options = {'REGISTER', 'INTERNAL'}
 
     def execute(self, context):
-        runtime.flush(context)
+        sessions.flush()
         return {'FINISHED'}
 
 

@@ -1,40 +1,38 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Scene settings of Mien (saved in the .blend, part of undo)."""
 
-import json
-
 import bpy
 from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
                        IntProperty, PointerProperty, StringProperty)
 
-from . import runtime
+from . import checking, engine, sessions
 
 
 def _enabled_update(self, context):
     if self.enabled:
         # start from the curves as they are now: edits made while enforcement was off are not
         # a pending change to repair or revert
-        runtime.drop_sessions()
-        s = runtime.get_session(context)
+        sessions.drop_sessions()
+        s = sessions.get_session(context)
         if s is not None:
             s.status = "Mien: enforcing the posed requirements"
     else:
-        runtime.flush(context)
-        for s in runtime.sessions().values():
+        sessions.flush()
+        for s in sessions.all_sessions():
             s.save_state()
-    runtime.tag_redraw()
+    sessions.tag_redraw()
 
 
 def _expression_items(self, context):
-    s = runtime.get_session(context, create=False)
+    s = sessions.get_session(context, create=False)
     items = []
     if s is not None:
         try:
             for i, e in enumerate(s.model.expressions().get("expressions", [])):
                 name = e.get("name", "")
                 items.append((name, name, e.get("description", ""), i))
-        except Exception:
-            pass
+        except engine.MienError as e:  # the menu says none are loaded; the console says why
+            print("Mien: the expression library could not be listed: %s" % e.message)
     if not items:
         items.append(("NONE", "(no expressions loaded)", "Load an expression library first", 0))
     _expression_items.cache = items  # keep the strings alive (Blender requirement)
@@ -44,8 +42,10 @@ def _expression_items(self, context):
 def _violation_jump(self, context):
     if self.violations_index < 0 or self.violations_index >= len(self.violations):
         return
-    from .ops import jump_to_violation
-    jump_to_violation(context, self.violations[self.violations_index])
+    sessions.flush()
+    checking.jump_to_violation(context, sessions.get_session(context),
+                               self.violations[self.violations_index])
+    sessions.tag_redraw()
 
 
 class MienViolation(bpy.types.PropertyGroup):

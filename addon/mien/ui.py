@@ -3,7 +3,7 @@
 
 import bpy
 
-from . import compat, draw, engine, runtime
+from . import compat, engine, overlay, sessions
 
 
 class MIEN_UL_violations(bpy.types.UIList):
@@ -96,16 +96,16 @@ class MIEN_PT_main(_MienPanel, bpy.types.Panel):
         if not _library_box(layout, context):
             return
         props = context.scene.mien
-        obj = runtime.target_object(context)
+        obj = sessions.target_object(context)
         layout.prop(props, "enabled", toggle=True,
                     icon='LOCKED' if props.enabled else 'UNLOCKED')
         if obj is None:
             _wrapped_label(layout, context, "Select a mesh with shape keys", indent=20, icon='INFO')
             return
-        s = runtime.get_session(context, create=props.enabled)
+        s = sessions.get_session(context, create=props.enabled)
         col = layout.column(align=True)
         if s is None:
-            err = runtime.session_error(obj)
+            err = sessions.session_error(obj)
             if err:
                 col.alert = True
                 _wrapped_label(col, context, err)
@@ -126,8 +126,8 @@ class MIEN_PT_main(_MienPanel, bpy.types.Panel):
         col = layout.column(align=True)  # one per row: side by side both labels clip
         col.prop(props, "show_overlay", toggle=True, icon='OVERLAY')
         col.prop(props, "show_insertion", toggle=True, icon='KEYFRAME')
-        if props.show_insertion and draw.insertion_status():
-            _wrapped_label(col, context, draw.insertion_status(), indent=20, icon='INFO')
+        if props.show_insertion and overlay.insertion_status():
+            _wrapped_label(col, context, overlay.insertion_status(), indent=20, icon='INFO')
 
 
 class MIEN_PT_requirements(_MienPanel, bpy.types.Panel):
@@ -138,11 +138,11 @@ class MIEN_PT_requirements(_MienPanel, bpy.types.Panel):
 
     @classmethod
     def poll(cls, context):
-        return engine.available() and runtime.get_session(context, create=False) is not None
+        return engine.available() and sessions.get_session(context, create=False) is not None
 
     def draw(self, context):
         layout = self.layout
-        s = runtime.get_session(context, create=False)
+        s = sessions.get_session(context, create=False)
         col = layout.column(align=True)
         col.operator("mien.load_requirements", icon='FILEBROWSER')
         col.operator("mien.load_requirements_text", text="From Text", icon='TEXT')
@@ -215,7 +215,7 @@ class MIEN_PT_expressions(_MienPanel, bpy.types.Panel):
 
     @classmethod
     def poll(cls, context):
-        return engine.available() and runtime.get_session(context, create=False) is not None
+        return engine.available() and sessions.get_session(context, create=False) is not None
 
     def draw(self, context):
         props = context.scene.mien
@@ -242,7 +242,7 @@ class MIEN_PT_local(_MienPanel, bpy.types.Panel):
 
     @classmethod
     def poll(cls, context):
-        return engine.available() and runtime.get_session(context, create=False) is not None
+        return engine.available() and sessions.get_session(context, create=False) is not None
 
     def draw(self, context):
         col = self.layout.column(align=True)
@@ -286,7 +286,7 @@ class MIEN_PT_check(_MienPanel, bpy.types.Panel):
 
     @classmethod
     def poll(cls, context):
-        return engine.available() and runtime.target_object(context) is not None
+        return engine.available() and sessions.target_object(context) is not None
 
     def draw(self, context):
         props = context.scene.mien

@@ -65,7 +65,7 @@ def _call(op, what, **kw):
 
 def run(scene, head, repo, out, timer):
     mod = enable_addon()
-    from mien import engine, ops as mien_ops, runtime
+    from mien import checking, engine, sessions
 
     addon_dir = os.path.dirname(os.path.abspath(mod.__file__))
     info = {
@@ -85,9 +85,9 @@ def run(scene, head, repo, out, timer):
     expressions_dir = os.path.join(addon_dir, "expressions")
     props.expressions_path = expressions_dir
     _call(bpy.ops.mien.load_expressions, "loading the expression library")
-    s = runtime.get_session(ctx)
+    s = sessions.get_session(ctx)
     if s is None:
-        raise DemoError("no Mien session for %s: %s" % (head.name, runtime.session_error(head)))
+        raise DemoError("no Mien session for %s: %s" % (head.name, sessions.session_error(head)))
     library = [e["name"] for e in s.model.expressions().get("expressions", [])]
 
     for rel in REQUIREMENT_FILES:
@@ -109,12 +109,12 @@ def run(scene, head, repo, out, timer):
         _call(bpy.ops.mien.insert_expression, "inserting %s at frame %d" % (name, frame))
         inserted.append({"expression": name, "frame": frame, "variant": variant, "seed": seed,
                          "intensity": intensity})
-    runtime.flush(ctx)
+    sessions.flush()
     timer.step("lay %d expressions" % len(inserted))
 
     _call(bpy.ops.mien.check, "Check Requirements")
     panel_violations = len(props.violations)
-    report = mien_ops.run_check(s, props)
+    report = checking.run_check(s, props)
     timer.step("check")
 
     requirements = s.model.requirements()
@@ -246,15 +246,15 @@ def collect_plot(scene, s, actions):
 def verify_reopen(blend, result):
     """Reopen the saved .blend and check that Mien's state came back with it."""
     bpy.ops.wm.open_mainfile(filepath=blend)
-    from mien import runtime
+    from mien import sessions
 
     head = bpy.data.objects.get("MienHead")
     if head is None:
         raise DemoError("the reopened %s has no MienHead" % blend)
     bpy.context.view_layer.objects.active = head
-    s = runtime.get_session(bpy.context, obj=head)
+    s = sessions.get_session(bpy.context, obj=head)
     if s is None:
-        raise DemoError("no Mien session after reopening: %s" % runtime.session_error(head))
+        raise DemoError("no Mien session after reopening: %s" % sessions.session_error(head))
     actions = s.model.actions().get("actions", [])
     report = s.model.check()
     problems = []

@@ -1,4 +1,4 @@
-# mien-check: the command-line checker (issue 5). Added by native/CMakeLists.txt.
+# mien-check: the command-line checker. Added by native/CMakeLists.txt.
 if(NOT MIEN_PORTABLE_BUILD)
   find_package(CLI11 REQUIRED)
 endif()
@@ -9,13 +9,18 @@ target_compile_options(mien-check PRIVATE ${MIEN_WARNINGS})
 
 # The Blender export script lives beside the binary in the build tree and in
 # <prefix>/share/mien once installed; mien-check looks in both (or $MIEN_BLENDER_EXPORT).
-# It reads the Key's curves through the add-on's compat.py (one slot-aware reader for every
-# Blender version), placed beside it as mien_compat.py.
+# It reads the Key's curves through the add-on's own reader, curves.py and compat.py (the same
+# curves and between-key samples as the add-on's Check, on every Blender version), placed
+# beside it as mien_curves.py and mien_compat.py.
 configure_file(mien_check_export.py ${CMAKE_CURRENT_BINARY_DIR}/mien_check_export.py COPYONLY)
-configure_file(${PROJECT_SOURCE_DIR}/addon/mien/compat.py ${CMAKE_CURRENT_BINARY_DIR}/mien_compat.py COPYONLY)
 install(TARGETS mien-check RUNTIME DESTINATION bin)
 install(FILES mien_check_export.py DESTINATION share/mien)
-install(FILES ${PROJECT_SOURCE_DIR}/addon/mien/compat.py DESTINATION share/mien RENAME mien_compat.py)
+foreach(_module compat curves)
+  configure_file(${PROJECT_SOURCE_DIR}/addon/mien/${_module}.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/mien_${_module}.py COPYONLY)
+  install(FILES ${PROJECT_SOURCE_DIR}/addon/mien/${_module}.py DESTINATION share/mien
+          RENAME mien_${_module}.py)
+endforeach()
 
 # Command tests (tests/check/): run the built binary on the real captures.
 if(MIEN_PORTABLE_BUILD)

@@ -1,4 +1,4 @@
-# Export the shape-key animation of .blend files for mien-check (issue 5).
+# Export the shape-key animation of .blend files for mien-check.
 #
 #   blender -b --factory-startup -Y --python mien_check_export.py -- [--ready PATH] \
 #       [--object NAME] [--samples-per-frame N] --job IN.blend OUT.json [--job ...]
@@ -16,10 +16,13 @@
 #             evaluates these segments itself, exactly (check/bezier.hpp).
 #   samples   frame, value pairs evaluated by Blender (fc.evaluate) between the keys of every
 #             other segment that can leave the straight line between its keys (easing modes),
-#             and of every segment of a curve with F-modifiers: 2 * samples floats.
-# Standard library and bpy only, and the add-on's compat.py for the Key's curves (the one
-# slot-aware reader): mien_compat.py beside this script (build tree, installed), else the
-# source tree's addon/mien/compat.py. Files are opened without running their scripts.
+#             and of every segment of a curve with F-modifiers, at --samples-per-frame N
+#             (default: the add-on's Check's rule, curves.SAMPLES_PER_FRAME): 2 * samples floats.
+# Standard library and bpy only, and the add-on's own reader of the Key's curves: its curves.py
+# (with the between-key sampling rule Check uses) and compat.py (the slot-aware access of every
+# Blender version), found beside this script as mien_curves.py and mien_compat.py (build tree,
+# installed), else in the source tree's addon/mien/. Files are opened without running their
+# scripts.
 import array
 import importlib.util
 import json
@@ -29,26 +32,27 @@ import sys
 import bpy
 
 
-def _load_compat():
+def _load_addon_module(name):
+    """The add-on's module `name`, registered as mien_<name> (curves.py imports mien_compat)."""
     here = os.path.dirname(os.path.abspath(__file__))
-    for path in (os.path.join(here, "mien_compat.py"),
-                 os.path.join(here, "..", "..", "addon", "mien", "compat.py")):
+    for path in (os.path.join(here, "mien_%s.py" % name),
+                 os.path.join(here, "..", "..", "addon", "mien", "%s.py" % name)):
         if os.path.isfile(path):
-            spec = importlib.util.spec_from_file_location("mien_compat", path)
+            spec = importlib.util.spec_from_file_location("mien_" + name, path)
             module = importlib.util.module_from_spec(spec)
+            sys.modules["mien_" + name] = module
             spec.loader.exec_module(module)
             return module
-    raise SystemExit("mien_check_export.py: mien_compat.py is missing beside %s" % here)
+    raise SystemExit("mien_check_export.py: mien_%s.py is missing beside %s" % (name, here))
 
 
-compat = _load_compat()
-
-CONSTANT, LINEAR, BEZIER = 0, 1, 2  # Keyframe.interpolation enum order (Blender 3.x-4.x)
+_load_addon_module("compat")
+curves = _load_addon_module("curves")
 
 
 def parse_args(argv):
     args = argv[argv.index("--") + 1:] if "--" in argv else []
-    opts = {"object": None, "spf": 4, "jobs": [], "ready": None}
+    opts = {"object": None, "spf": curves.SAMPLES_PER_FRAME, "jobs": [], "ready": None}
     i = 0
     while i < len(args):
         a = args[i]
@@ -80,7 +84,7 @@ def shape_key_objects():
 
 
 def is_animated(obj):
-    return any(fc.data_path.startswith("key_blocks[") for fc in compat.key_fcurves(obj.data.shape_keys))
+    return bool(curves.shape_key_curves(obj.data.shape_keys))
 
 
 def pick_object(name):
@@ -109,58 +113,28 @@ def export_object(obj, spf, numbers):
     if not key.use_relative:
         raise ValueError("object '%s' uses absolute shape keys (evaluation time), which Mien does not check"
                          % obj.name)
-    curves = {}
-    for fc in compat.key_fcurves(key):
-        if fc.array_index == 0 and fc.data_path.startswith("key_blocks[") and fc.data_path.endswith("].value"):
-            curves[fc.data_path] = fc
+    fcurves = curves.shape_key_curves(key)
     notes = []
     channels = []
-    for kb in key.key_blocks:
-        if kb == key.reference_key:
-            continue
-        path = 'key_blocks["%s"].value' % bpy.utils.escape_identifier(kb.name)
-        fc = curves.get(path)
+    for kb in curves.channel_blocks(key):
+        fc = fcurves.get(curves.data_path(kb.name))
         ch = {"name": kb.name, "slider_min": kb.slider_min, "slider_max": kb.slider_max,
               "value": kb.value, "offset": len(numbers), "keys": 0, "handles": False, "samples": 0}
         if fc is not None and fc.mute:
             notes.append("%s: its F-curve is muted and was not checked" % kb.name)
             fc = None
         if fc is not None:
-            kps = fc.keyframe_points
-            n = len(kps)
-            co = array.array("f", bytes(8 * n))
-            kps.foreach_get("co", co)
-            numbers.extend(co)
-            ch["keys"] = n
-            interp = array.array("i", bytes(4 * n))
-            kps.foreach_get("interpolation", interp)
-            modified = any(not m.mute for m in fc.modifiers)
-            if not modified and BEZIER in interp[:n - 1]:
-                left = array.array("f", bytes(8 * n))
-                right = array.array("f", bytes(8 * n))
-                kps.foreach_get("handle_left", left)
-                kps.foreach_get("handle_right", right)
-                numbers.extend(array.array("f", interp))
-                numbers.extend(left)
-                numbers.extend(right)
+            between = curves.BetweenKeys(fc, spf)
+            numbers.extend(between.co)
+            ch["keys"] = len(between.co) // 2
+            if between.interpolation is not None:
+                numbers.extend(array.array("f", between.interpolation))
+                numbers.extend(between.handle_left)
+                numbers.extend(between.handle_right)
                 ch["handles"] = True
-            samples = array.array("f")
-            step = 1.0 / spf
-            for k in range(n - 1):
-                if not modified and interp[k] in (CONSTANT, LINEAR, BEZIER):
-                    continue
-                t0, t1 = co[2 * k], co[2 * k + 2]
-                j = 1
-                while True:
-                    t = t0 + j * step
-                    if t >= t1 - 1e-6:
-                        break
-                    samples.append(t)
-                    samples.append(fc.evaluate(t))
-                    j += 1
-            numbers.extend(samples)
-            ch["samples"] = len(samples) // 2
-            if modified:
+            numbers.extend(array.array("f", between.samples))
+            ch["samples"] = len(between.samples) // 2
+            if between.modified:
                 notes.append("%s: its F-curve has modifiers: checked at its keys' values and at %d samples "
                              "per frame between them" % (kb.name, spf))
         channels.append(ch)
@@ -181,7 +155,7 @@ def export_object(obj, spf, numbers):
 def run_job(path, out_path, opts):
     try:
         bpy.ops.wm.open_mainfile(filepath=path, load_ui=False, use_scripts=False)
-    except Exception as e:  # RuntimeError: not a .blend, unreadable, ...
+    except RuntimeError as e:  # not a .blend, unreadable, ...
         msg = str(e).strip().replace("Error: ", "")
         return {"error": "Blender cannot open it: %s" % (msg.splitlines()[-1] if msg else "unknown error")}
     numbers = array.array("f")

@@ -26,7 +26,7 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(ROOT, "addon"))
 
 import mien  # noqa: E402
-from mien import compat, engine, runtime  # noqa: E402
+from mien import compat, engine, handlers, sessions  # noqa: E402
 
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 ap = argparse.ArgumentParser()
@@ -62,7 +62,7 @@ def _timed_update(self, *a, **kw):
 
 engine.Edit.update = _timed_update
 
-# The whole handler Blender calls per mouse move (runtime.on_depsgraph_update: finding the
+# The whole handler Blender calls per mouse move (handlers.on_depsgraph_update: finding the
 # object, filtering depsgraph.updates, Session.process, status and conflict bookkeeping).
 handler_times = []
 handler_engine = []  # the engine's share of each handler call (mien_drag_update)
@@ -70,7 +70,7 @@ PROFILE = None
 if args.profile:
     import cProfile
     PROFILE = cProfile.Profile()
-_handler = runtime.on_depsgraph_update
+_handler = handlers.on_depsgraph_update
 
 
 @bpy.app.handlers.persistent  # stays registered across open_mainfile, like Mien's own
@@ -159,7 +159,7 @@ def prepare(obj):
     scene.mien.window = 24
     scene.mien.enabled = True
     t = time.perf_counter()
-    s = runtime.get_session()
+    s = sessions.get_session()
     t_build = time.perf_counter() - t
     t = time.perf_counter()
     s.model.requirements_load_file(args.requirements)
@@ -216,7 +216,7 @@ def drag(obj, s, grabbed, moves, label):
             handler.append(sum(handler_times[n0:]))  # every handler call this move caused
             python.append(handler[-1] - sum(handler_engine[n0:]))
     t = time.perf_counter()
-    runtime.flush()
+    sessions.flush()
     t_commit = time.perf_counter() - t
     first = 1000 * handler[0] if handler else 0.0
     handler = handler[1:]  # the first move starts the edit (reads every channel once): apart
@@ -239,7 +239,7 @@ def drag(obj, s, grabbed, moves, label):
 
 def bench(label, factor=1):
     bpy.ops.wm.open_mainfile(filepath=args.blend)
-    runtime.drop_sessions()
+    sessions.drop_sessions()
     obj = bpy.data.objects["LLF_Face"]
     bpy.context.view_layer.objects.active = obj
     if factor != 1:

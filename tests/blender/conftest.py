@@ -12,7 +12,7 @@ if os.path.join(ROOT, "addon") not in sys.path:
     sys.path.insert(0, os.path.join(ROOT, "addon"))
 
 import mien  # noqa: E402
-from mien import compat, engine, runtime  # noqa: E402
+from mien import compat, engine, sessions  # noqa: E402
 
 if not hasattr(bpy.types.Scene, "mien"):
     mien.register()
@@ -127,7 +127,7 @@ def update():
 
 
 def session():
-    return runtime.get_session()
+    return sessions.get_session()
 
 
 def violations(s):
@@ -138,10 +138,10 @@ def violations(s):
 @pytest.fixture(autouse=True)
 def fresh_file():
     bpy.ops.wm.read_homefile(use_empty=True)
-    runtime.drop_sessions()
+    sessions.drop_sessions()
     assert engine.available(), engine.load_error()
     yield
-    runtime.drop_sessions()
+    sessions.drop_sessions()
 
 
 @pytest.fixture
@@ -150,14 +150,12 @@ def enable():
         props = bpy.context.scene.mien
         props.window = policy_window
         props.enabled = True
-        s = runtime.get_session()
-        assert s is not None, runtime._messages
+        s = sessions.get_session()
+        assert s is not None, sessions._messages
         return s
     return _enable
 
 
 def load_requirements(s, text, origin="test.toml"):
     s.model.requirements_load_string(text, origin)
-    s._resync_all_from_model()
-    s.version += 1
-    s.save_state()
+    s.model_changed()

@@ -8,7 +8,7 @@ import bpy
 import pytest
 
 from conftest import FACE_SET, fcurve, load_requirements, make_face
-from mien import ops
+from mien import checking
 
 JAW_RANGE = FACE_SET + '''[[requirement]]
 name = "jaw range"
@@ -103,7 +103,7 @@ def test_linear_keys_have_nothing_between_them(enable):
     load_requirements(s, JAW_RANGE)
     assert bpy.ops.mien.check() == {'FINISHED'}
     assert list(bpy.context.scene.mien.violations) == []
-    ops.sample_between_keys(s, [0])
+    checking.sample_between_keys(s, [0])
     assert s.model.check()["samples"] == 0
     # the same keys as Bezier (auto-clamped handles: flat at the top key) stay inside too,
     # but are checked between the keys
@@ -111,6 +111,6 @@ def test_linear_keys_have_nothing_between_them(enable):
     for key in k:
         key.interpolation = 'BEZIER'
     fcurve(bpy.context.object, "JawOpen").update()
-    ops.sample_between_keys(s, [0])
+    checking.sample_between_keys(s, [0])
     report = s.model.check()
     assert report["violations"] == [] and report["samples"] == 0  # monotone segments: no extreme

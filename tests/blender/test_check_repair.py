@@ -6,7 +6,7 @@ import bpy
 import pytest
 
 from conftest import fcurve, keys, load_requirements, make_face
-from mien import runtime
+from mien import sessions
 
 REQ = '''
 set = "face"

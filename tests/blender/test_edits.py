@@ -6,7 +6,7 @@ import pytest
 
 from conftest import (REQ_JAW_STEP as REQ_STEP, REQ_KEY_GAP as REQ_GAP, deselect_all, fcurve, handles,
                       keys, load_requirements, make_face, move_key, select, session, update, violations)
-from mien import runtime
+from mien import sessions
 
 
 
@@ -20,7 +20,7 @@ def test_script_edit_within_requirements_is_kept(enable):
     fcurve(obj, "JawOpen").keyframe_points[1].co = (10, 0.25)
     update()
     assert keys(obj, "JawOpen")[1] == (10, pytest.approx(0.25))
-    runtime.flush()
+    sessions.flush()
     assert s.model.cp_get(s.channels[0].good.ids[1])[1] == pytest.approx(0.25, abs=1e-4)
 
 
@@ -44,7 +44,7 @@ def test_script_edit_is_repaired_around(enable):
     k = keys(obj, "JawOpen")
     assert k[1] == (10, pytest.approx(0.5))
     assert k[0][1] >= 0.2 - 1e-4 and k[2][1] >= 0.2 - 1e-4
-    runtime.flush()
+    sessions.flush()
     assert violations(s) == []
 
 
@@ -62,7 +62,7 @@ def test_selected_drag_stops_at_boundary(enable):
     k = keys(obj, "JawOpen")
     assert k[1] == (10, pytest.approx(0.6, abs=1e-3))  # neighbours reach 0.3, they are capped by
     # their own neighbours (60 is outside the window and blocks frame 20 at <= 0.3)
-    runtime.flush()
+    sessions.flush()
     assert violations(s) == []
 
 
@@ -76,9 +76,9 @@ def test_drag_result_depends_only_on_position(enable):
         move_key(obj, "JawOpen", 1, 10, v)
         update()
     wiggly = keys(obj, "JawOpen")
-    runtime.flush()
+    sessions.flush()
     bpy.ops.wm.read_homefile(use_empty=True)
-    runtime.drop_sessions()
+    sessions.drop_sessions()
     obj = jaw()
     s = enable()
     load_requirements(s, REQ_STEP)
@@ -100,7 +100,7 @@ def test_drag_past_neighbour_with_resort(enable):
     fcurve(obj, "JawOpen").update()
     update()
     k = keys(obj, "JawOpen")
-    runtime.flush()
+    sessions.flush()
     assert violations(s) == []
     times = sorted(t for t, _ in k)
     assert all(b - a >= 4 for a, b in zip(times, times[1:]))
@@ -120,7 +120,7 @@ def test_multi_channel_selection_move(enable):
     assert s.pending is not None and len(s.pending.grabbed) == 2
     assert keys(obj, "JawOpen")[1] == (12, pytest.approx(0.2))
     assert keys(obj, "Smile")[1] == (17, pytest.approx(0.3))
-    runtime.flush()
+    sessions.flush()
     assert violations(s) == []
 
 
@@ -132,7 +132,7 @@ def test_typed_value_co_ui(enable):
     fcurve(obj, "JawOpen").keyframe_points[2].co_ui = (20, 3.0)  # what the sidebar field sets
     update()
     assert keys(obj, "JawOpen")[2][1] == pytest.approx(1.0)  # stopped at the slider max
-    runtime.flush()
+    sessions.flush()
     assert violations(s) == []
 
 
@@ -202,7 +202,7 @@ def test_delete_key_repairs(enable):
     kp = fcurve(obj, "JawOpen").keyframe_points
     kp.remove(kp[1])  # 0 -> 0.6 in one step now: repaired or refused, never left violating
     update()
-    runtime.flush()
+    sessions.flush()
     assert violations(s) == []
     k = keys(obj, "JawOpen")
     assert len(k) in (4, 5)
@@ -225,7 +225,7 @@ def test_local_constraint_same_time(enable):
     select(obj, "Smile", {1})
     r = bpy.ops.mien.add_local_constraint(kind='SAME_TIME', lo=0, hi=0, name="sync")
     assert r == {'FINISHED'}
-    runtime.flush()
+    sessions.flush()
     kj, ks = keys(obj, "JawOpen"), keys(obj, "Smile")
     assert kj[1][0] == ks[1][0]
     assert violations(s) == []
@@ -235,7 +235,7 @@ def test_local_constraint_same_time(enable):
     t0 = keys(obj, "JawOpen")[1][0]
     move_key(obj, "JawOpen", 1, t0 + 2, keys(obj, "JawOpen")[1][1])
     update()
-    runtime.flush()
+    sessions.flush()
     assert keys(obj, "JawOpen")[1][0] == keys(obj, "Smile")[1][0]
     assert violations(s) == []
 
@@ -269,13 +269,13 @@ def test_repaired_neighbours_move_with_their_handles(enable):
         assert hl1[2 * j + 1] == pytest.approx(hl0[2 * j + 1] + dv, abs=1e-5)
         assert hr1[2 * j] == pytest.approx(hr0[2 * j] + dt, abs=1e-5)
         assert hr1[2 * j + 1] == pytest.approx(hr0[2 * j + 1] + dv, abs=1e-5)
-    runtime.flush()
+    sessions.flush()
 
 
 def test_drag_moves_read_only_the_grabbed_keys(enable, monkeypatch):
     """A mouse move of a drag reads the grabbed keys, not whole channels: its cost does not grow
     with the take. Only when a key passes a neighbour (Blender re-sorts) is the channel read."""
-    from mien import session as smod
+    from mien import curves as smod
     long = [(f, 0.0) for f in range(1, 2001, 2)]
     obj = make_face({"JawOpen": long, "Smile": [(1, 0.1), (15, 0.3), (40, 0.1)]})
     s = enable()
@@ -301,7 +301,7 @@ def test_drag_moves_read_only_the_grabbed_keys(enable, monkeypatch):
     update()
     assert "read_fcurve" in reads
     monkeypatch.undo()
-    runtime.flush()
+    sessions.flush()
     assert violations(s) == []
     times = [t for t, _ in keys(obj, "JawOpen")]
     assert times == sorted(times) and len(times) == 1000

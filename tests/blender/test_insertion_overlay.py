@@ -4,7 +4,7 @@ wide to draw (the panel says so instead)."""
 import types
 
 from conftest import make_face, path_of
-from mien import draw
+from mien import overlay as draw
 
 
 def _context(data_path, t0, t1, width=1000):
@@ -57,7 +57,7 @@ def test_overlay_does_not_take_a_new_session_for_the_old_one(enable):
     draw.insertion_overlay(s, _context(jaw, 10, 50))
     version = s.version
     # a session rebuilt (after undo) may reach the same version with another model
-    s.rebuild_from_good()
+    s.rollback()
     s.version = version
     asked = _counting(s)
     draw.insertion_overlay(s, _context(jaw, 10, 50))

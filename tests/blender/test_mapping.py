@@ -2,7 +2,7 @@
 import bpy
 
 from conftest import fcurve, keys, make_face, session
-from mien import compat, engine, logic
+from mien import compat, engine, keydiff
 
 
 def test_channels_are_shape_keys_without_basis(enable):
@@ -25,7 +25,7 @@ def test_cps_equal_keys(enable):
     ch = s.channels[s.by_name["JawOpen"]]
     ids, ts, vs = s.model.channel_get_cps(ch.cid)
     assert ids == ch.good.ids
-    assert [(logic.f32(t), logic.f32(v)) for t, v in zip(ts, vs)] == keys(obj, "JawOpen")
+    assert [(keydiff.f32(t), keydiff.f32(v)) for t, v in zip(ts, vs)] == keys(obj, "JawOpen")
     assert len(ids) == 4 and len(set(ids)) == 4
 
 

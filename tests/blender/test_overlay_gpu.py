@@ -5,7 +5,7 @@ import gpu
 import mathutils
 import pytest
 
-from mien import compat, draw
+from mien import compat, overlay as draw
 
 SIZE = 64
 

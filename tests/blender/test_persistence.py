@@ -6,7 +6,7 @@ import bpy
 import pytest
 
 from conftest import deselect_all, fcurve, keys, load_requirements, make_face, move_key, select, update
-from mien import runtime, session as session_mod
+from mien import handlers, persistence, sessions
 
 REQ = '''
 set = "face"
@@ -29,15 +29,15 @@ def test_state_survives_save_and_reload(enable):
     assert bpy.ops.mien.add_local_constraint(kind='SAME_TIME', name="sync jaw smile") == {'FINISHED'}
     path = os.path.join(tempfile.mkdtemp(prefix="mien-persist-"), "face.blend")
     bpy.ops.wm.save_as_mainfile(filepath=path)
-    assert session_mod.STATE_PROPERTY in obj.data.shape_keys.keys()
+    assert persistence.STATE_PROPERTY in obj.data.shape_keys.keys()
 
     bpy.ops.wm.read_homefile(use_empty=True)
-    assert runtime.sessions() == {}
+    assert sessions.all_sessions() == []
     bpy.ops.wm.open_mainfile(filepath=path)
     obj = bpy.data.objects["Face"]
     bpy.context.view_layer.objects.active = obj
     assert bpy.context.scene.mien.enabled
-    s = runtime.get_session()
+    s = sessions.get_session()
     names = {r["name"]: r for r in s.model.requirements()["requirements"]}
     assert "jaw range" in names and "sync jaw smile" in names
     assert names["jaw range"]["set"] == "face"
@@ -50,7 +50,7 @@ def test_state_survives_save_and_reload(enable):
     select(obj, "JawOpen", {1})
     move_key(obj, "JawOpen", 1, 12, 0.2)
     update()
-    runtime.flush()
+    sessions.flush()
     assert keys(obj, "JawOpen")[1][0] == keys(obj, "Smile")[1][0]
 
 
@@ -63,7 +63,7 @@ def test_withdrawn_set_stays_withdrawn(enable):
     bpy.ops.wm.save_as_mainfile(filepath=path)
     bpy.ops.wm.open_mainfile(filepath=path)
     bpy.context.view_layer.objects.active = bpy.data.objects["Face"]
-    s = runtime.get_session()
+    s = sessions.get_session()
     reqs = s.model.requirements()["requirements"]
     assert [r["posed"] for r in reqs if r["name"] == "jaw range"] == [False]
     # withdrawn: 0.95 is accepted now
@@ -78,9 +78,9 @@ def test_session_rebuilt_after_undo_handler(enable):
     obj = make_face({"JawOpen": [(1, 0.0), (10, 0.2)]})
     s = enable()
     load_requirements(s, REQ)
-    runtime.on_undo_redo()
-    assert runtime.sessions() == {}
-    s2 = runtime.get_session()
+    handlers.on_undo_redo()
+    assert sessions.all_sessions() == []
+    s2 = sessions.get_session()
     assert s2 is not s
     assert [r["name"] for r in s2.model.requirements()["requirements"]] == ["jaw range"]
     assert s2.channels[0].fcurve == fcurve(obj, "JawOpen")
@@ -118,7 +118,7 @@ def test_expression_actions_survive_save_and_reload(enable):
     bpy.ops.wm.save_as_mainfile(filepath=path)
     bpy.ops.wm.open_mainfile(filepath=path)
     bpy.context.view_layer.objects.active = bpy.data.objects["Face"]
-    s2 = runtime.get_session()
+    s2 = sessions.get_session()
     acts2 = s2.model.actions()["actions"]
     assert [a["expression"] for a in acts2] == ["smile"]
     assert _action_keys(s2, acts2[0]) == owned

@@ -4,7 +4,7 @@ import bpy
 import pytest
 
 from conftest import REQ_JAW_STEP, load_requirements, make_face, path_of, update, violations
-from mien import compat, runtime
+from mien import compat, sessions
 
 
 def face_without_slots(name="Face"):
@@ -69,7 +69,7 @@ def test_new_curve_goes_into_the_picked_slot_and_assigns_it(enable):
     load_requirements(s, REQ_JAW_STEP)
     compat.find_fcurve(key, path_of("JawOpen")).keyframe_points[1].co = (10, 0.5)
     update()
-    runtime.flush()
+    sessions.flush()
     assert violations(s) == []
 
 
@@ -113,7 +113,7 @@ def test_shared_action_reads_only_the_keys_curves_and_enforces(enable):
     load_requirements(s, REQ_JAW_STEP)
     compat.find_fcurve(key, path_of("JawOpen")).keyframe_points[1].co = (10, 0.5)
     update()
-    runtime.flush()
+    sessions.flush()
     k = compat.find_fcurve(key, path_of("JawOpen")).keyframe_points
     assert k[1].co[1] == pytest.approx(0.5)
     assert k[0].co[1] >= 0.2 - 1e-4 and k[2].co[1] >= 0.2 - 1e-4  # repaired around

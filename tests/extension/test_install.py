@@ -52,7 +52,7 @@ expect(engine.library_path().startswith(os.path.join(repo.directory, "mien")),
 
 # One enforced edit, through the installed extension's modules.
 compat = importlib.import_module(name + ".compat")
-runtime = importlib.import_module(name + ".runtime")
+sessions = importlib.import_module(name + ".sessions")
 mesh = bpy.data.meshes.new("Face")
 mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [(0, 1, 2)])
 obj = bpy.data.objects.new("Face", mesh)
@@ -70,16 +70,16 @@ fc.update()
 bpy.context.view_layer.objects.active = obj
 props = bpy.context.scene.mien
 props.enabled = True
-s = runtime.get_session()
-expect(s is not None, "Mien has a session for the face (%s)" % runtime.session_error(obj))
+s = sessions.get_session()
+expect(s is not None, "Mien has a session for the face (%s)" % sessions.session_error(obj))
 s.model.requirements_load_string('set = "face"\nsource = "physical"\n[[requirement]]\nname = "jaw step"\n'
                                  'scope = "channel"\nchannel = "JawOpen"\nconstraint = "v1 - v0 in [-0.3, 0.3]"\n',
                                  "jaw.toml")
-s._resync_all_from_model()
+s.model_changed()
 fc = compat.find_fcurve(key, 'key_blocks["JawOpen"].value')
 fc.keyframe_points[1].co = (10, 0.5)
 bpy.context.view_layer.update()
-runtime.flush()
+sessions.flush()
 values = [round(k.co[1], 4) for k in fc.keyframe_points]
 expect(values[1] == 0.5 and values[0] >= 0.2 - 1e-4 and values[2] >= 0.2 - 1e-4,
        "the edit was kept and its neighbours repaired (%s)" % values)

@@ -21,7 +21,7 @@ SHOTS = os.environ.get("MIEN_SCREENSHOTS") or os.path.join(
     os.environ.get("TMPDIR", "/tmp"), "mien-screenshots")
 
 import mien  # noqa: E402
-from mien import compat, engine, runtime  # noqa: E402
+from mien import compat, engine, sessions  # noqa: E402
 from conftest import keys  # noqa: E402,F401  (the headless suite's reader; the tests import it from here)
 
 if not hasattr(bpy.types.Scene, "mien"):
@@ -64,7 +64,7 @@ def enforced_face(requirements, curves=None, window=24):
     scene = bpy.context.scene
     scene.mien.window = window
     scene.mien.enabled = True
-    s = runtime.get_session()
+    s = sessions.get_session()
     load_requirements(s, requirements)
     return s
 

@@ -130,7 +130,7 @@ def scenario(res):
     with bpy.context.temp_override(window=win, area=area, region=reg):
         r = bpy.ops.mien.repair('EXEC_DEFAULT', True)
     yield 1.0
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     left = [x for x in s.model.check().get("violations", [])]
     res.check(r == {'FINISHED'} and left == [], "after Repair nothing is violated (%d left)" % len(left))
     after = all_keys(O())

@@ -108,7 +108,7 @@ def scenario(res):
     scene = bpy.context.scene
     scene.mien.block_keep_timing = True
     scene.mien.enabled = True
-    load_requirements(common.runtime.get_session(), REQ)
+    load_requirements(common.sessions.get_session(), REQ)
     win = bpy.context.window_manager.windows[0]
     area = max(win.screen.areas, key=lambda a: a.width * a.height)
     area.type = 'DOPESHEET_EDITOR'
@@ -151,7 +151,7 @@ def scenario(res):
     res.check([t for t, _ in kj] == [1, 16, 20, 60] and [ks[0][0], ks[2][0]] == [1, 60],
               "no other key moved in time (keep timing)")
     res.check(abs(kj[1][1] - 0.2) < 1e-6 and abs(ks[1][1] - 1.0) < 1e-6, "values unchanged")
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     res.check(common.real_violations(s) == [], "every requirement holds")
     after = all_keys(O())
     # the Dope Sheet's sidebar (open by default) holds only the Mien tab in this mode

@@ -72,7 +72,7 @@ def scenario(res):
     res.check(abs(k[0][1] - 0.3) < 2e-3 and abs(k[2][1] - 0.3) < 2e-3,
               "the neighbours were repaired to 0.3 (%.4f, %.4f)" % (k[0][1], k[2][1]))
     res.check(k[3] == (60.0, 0.0), "the key outside the window is untouched")
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     res.check(s.pending is None, "the edit was committed after the confirm")
     v = common.real_violations(s)
     res.check(v == [], "every requirement holds after the drag (%d violations)" % len(v))
@@ -82,7 +82,7 @@ def scenario(res):
     # orange, the key in the set colour, the repaired neighbours free (green), the key outside
     # the window blocking (red)
     px = common.load_png(shot)
-    from mien import draw as mdraw, engine as meng
+    from mien import overlay as mdraw, engine as meng
     band = mdraw.BAND_COLOR[:3]
     res.check(common.color_near(px, *key_to_window(area, 35, 0.6), band) > 0,
               "the time band of the grabbed key is drawn (orange line at its value)")
@@ -139,7 +139,7 @@ def scenario(res):
     res.check(all_keys(O()) == before, "undone again")
 
     # ---- 2. a drag with no acceptable repair
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     fc = common.compat.find_fcurve(O().data.shape_keys, 'key_blocks["JawOpen"].value')
     for i, kp in enumerate(fc.keyframe_points):
         kp.select_control_point = (i == 1)
@@ -174,7 +174,7 @@ def scenario(res):
     ev(win, 'LEFTMOUSE', 'RELEASE', x_right, y_top)
     yield 1.0
     res.check(all_keys(O()) == frozen, "after confirming, the animation is exactly the last good state")
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     status = s.status
     res.check("no acceptable repair" in status, "the status says there is no acceptable repair")
     names = bpy.context.scene.mien.last_conflict_requirements
@@ -185,7 +185,7 @@ def scenario(res):
     ev(win, 'Z', 'RELEASE', x, y, ctrl=True)
     yield 1.0
     res.check(all_keys(O()) == frozen, "one Ctrl+Z restores the state before the drag exactly")
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     locals_ = [r["name"] for r in s.model.requirements().get("requirements", [])
                if r.get("scope") == "local"]
     res.check("hold jaw time" in locals_, "undoing the drag kept the local constraints (%s)" % locals_)

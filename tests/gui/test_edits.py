@@ -139,7 +139,7 @@ def scenario(res):
     click(win, x1, y)
     yield 1.0
     k = keys(O(), "JawOpen")
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     times = [t for t, _ in k]
     moved = [t for t, v in k if abs(v - 0.2) < 1e-6]
     res.check(len(k) == 4 and times == sorted(times), "A: still four keys, in time order (%s)" % k)
@@ -165,7 +165,7 @@ def scenario(res):
     ev(win, 'RIGHTMOUSE', 'RELEASE', x, y1)
     yield 1.0
     res.check(all_keys(O()) == before, "B: after the cancel the animation is exactly as before")
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     res.check(s.pending is None, "B: no edit is left pending")
 
     # ---- C. two keys in two channels
@@ -184,7 +184,7 @@ def scenario(res):
     click(win, xb, yup)
     yield 1.0
     kj, ks = keys(O(), "JawOpen"), keys(O(), "Smile")
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     res.check(ks[1][1] <= 1.0 + 1e-6 and ks[1][1] > 0.9,
               "C: the smile key stopped at its slider maximum (%.4f)" % ks[1][1])
     res.check(kj[1][1] <= 0.6 + 1e-3 and kj[1][1] > 0.5,
@@ -206,7 +206,7 @@ def scenario(res):
     press(win, 'DEL', x, y)
     yield 1.0
     k = keys(O(), "Brow")
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     res.check(len(k) == 4 and 10.0 not in [t for t, _ in k], "D: the key at 10 is gone (%s)" % k)
     res.check(k != [(1, 0.0), (20, 0.5), (30, 0.25), (60, 0.0)], "D: the neighbours were repaired")
     res.check(common.real_violations(s) == [], "D: every requirement holds after the delete")
@@ -243,7 +243,7 @@ def scenario(res):
     yield from common.type_number(win, fx, fy, "0.95", shot="edits_sidebar_typing.png")
     yield 0.5
     k = keys(O(), "JawOpen")
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     res.check(abs(k[1][1] - 0.6) < 2e-3 and k[1][0] == 10.0,
               "E: the typed 0.95 stopped at the key's boundary 0.6 (%s)" % (k[1],))
     res.check(abs(k[0][1] - 0.3) < 2e-3 and abs(k[2][1] - 0.3) < 2e-3,

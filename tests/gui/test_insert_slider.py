@@ -132,7 +132,7 @@ def scenario(res):
     paths = sorted(fc.data_path for fc in common.compat.key_fcurves(O().data.shape_keys))
     res.check(paths == paths_before and O().animation_data is None,
               "A: no other F-curve got the key (%s; object animation %s)" % (paths, O().animation_data))
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     res.check(common.real_violations(s) == [], "A: every requirement holds")
     res.check(s.pending is None, "A: the edit was committed")
     after = all_keys(O())
@@ -152,7 +152,7 @@ def scenario(res):
     now = all_keys(O())
     res.check(now == before_b, "B: the rejected key is gone and the rest is exactly as before (%s)"
               % common.describe_difference(before_b, now))
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     res.check("no acceptable repair" in s.status, "B: Mien's status says why (%s)" % s.status)
     bar = status_bar_text(win, "insert_slider_rejected.png")
     print("status bar B:", bar, flush=True)

@@ -52,7 +52,7 @@ def scenario(res):
     after = all_keys(O())
     screenshot(win, "insert_repaired.png")
     yield from common.undo_redo(res, win, x, y, lambda: all_keys(O()), before, after, "A")
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     res.check(common.real_violations(s) == [], "A: every requirement holds after redo")
 
     # ---- B. an insert with no acceptable repair (values of other keys are kept)
@@ -66,7 +66,7 @@ def scenario(res):
     bpy.ops.ed.undo_push(message="Insert Keyframe")
     yield 0.8
     res.check(all_keys(O()) == before_b, "B: the rejected key is gone, the rest exactly as before")
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     res.check("no acceptable repair" in s.status, "B: the status says why (%s)" % s.status)
     screenshot(win, "insert_rejected.png")
     yield from common.undo_redo(res, win, x, y, lambda: all_keys(O()), before_b, before_b, "B")
@@ -86,8 +86,8 @@ def scenario(res):
     yield 0.8
     k = keys(O(), "JawOpen")
     res.check(abs(k[1][1] - 0.9) < 2e-3, "C: the typed key stopped at its boundary 0.9 (%.4f)" % k[1][1])
-    s = common.runtime.get_session()
-    common.runtime.flush()
+    s = common.sessions.get_session()
+    common.sessions.flush()
     res.check(common.real_violations(s) == [], "C: every requirement holds")
     after_c = all_keys(O())
     yield from common.undo_redo(res, win, x, y, lambda: all_keys(O()), before_c, after_c, "C")

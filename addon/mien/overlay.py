@@ -11,7 +11,7 @@ import bpy
 import gpu
 from gpu_extras.batch import batch_for_shader
 
-from . import compat, engine, runtime
+from . import compat, engine, sessions
 
 STATUS_COLORS = {
     engine.VAR_SET: (1.0, 0.85, 0.2, 1.0),       # set: yellow
@@ -72,8 +72,8 @@ def selection_overlay(s):
                     _cache["statuses"] = edit.statuses()
                 finally:
                     edit.cancel()
-            except engine.MienError:
-                pass
+            except engine.MienError as e:  # no bands for this selection (asked once per change)
+                print("Mien overlay: the feasible ranges of the selected keys: %s" % e.message)
     if _cache["bands"] is None:
         return [], [], {}
     grabbed = []
@@ -134,8 +134,9 @@ def _insertion_region(s, context):
     _cache["region_span"] = (q0, q1)
     try:
         _cache["region"] = s.model.insertion_region(s.channels[idx].cid, float(q0), float(q1))
-    except engine.MienError:
+    except engine.MienError as e:
         _cache["region"] = []
+        _cache["region_status"] = "Insertion region: %s" % e.message
     return _cache["region"]
 
 
@@ -198,7 +199,7 @@ def draw_callback():
         return
     if not (props.show_overlay or props.show_insertion):
         return
-    s = runtime.get_session(context, create=False)
+    s = sessions.get_session(context, create=False)
     if s is None:
         return
     try:
@@ -256,9 +257,10 @@ def draw_callback():
                     a, b = 8 * px, 8 * py
                     cross += [(t - a, v - b), (t + a, v + b), (t - a, v + b), (t + a, v - b)]
                 _draw('LINES', cross, STUCK_COLOR, 3.0)
-        gpu.state.blend_set('NONE')
-    except Exception as e:  # a drawing error must never take the editor down
+    except (engine.MienError, ReferenceError) as e:  # a session whose data went away mid-draw
         print("Mien overlay: %s" % e)
+    finally:
+        gpu.state.blend_set('NONE')
 
 
 def register():

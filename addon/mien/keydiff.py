@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Blender-independent logic: telling what an edit did by comparing key arrays.
+"""Telling what an edit did by comparing key arrays (no bpy: plain arrays in, indices out).
 
 Keys of one channel are given as flat float32 arrays ``co = [t0, v0, t1, v1, ...]`` and
 selection flags ``sel`` (one byte per key), in Blender's array order. Edited keys are found by
@@ -8,6 +8,11 @@ while a drag is in progress Blender re-sorts the array as a key passes a neighbo
 """
 
 import array
+
+
+def same(a, b):
+    """Equality of two arrays at C speed (array == array goes through Python floats)."""
+    return len(a) == len(b) and a.tobytes() == b.tobytes()
 
 
 def diff_span(a, b):
@@ -41,43 +46,10 @@ def diff_span(a, b):
     return first, max(last, first + 1)
 
 
-def key_span(co_a, co_b, sel_a=None, sel_b=None):
+def key_span(co_a, co_b):
     """Range of key indices [first, last) outside which two channels are identical."""
     f, l = diff_span(co_a, co_b)
-    kf, kl = (f // 2, (l + 1) // 2) if l > f else (0, 0)
-    if sel_a is not None and sel_b is not None and sel_a != sel_b:
-        sf, sl = diff_span(sel_a, sel_b)
-        if kl > kf:
-            kf, kl = min(kf, sf), max(kl, sl)
-        else:
-            kf, kl = sf, sl
-    return kf, kl
-
-
-def match_selection_move(exp_ids, exp_co, exp_sel, cur_co, cur_sel):
-    """A move of the selected keys: unselected keys kept their positions (in order), the selected
-    ones moved together (translation and positive scaling keep their order). Returns the CP id of
-    each current index, or None when the change is not such a move."""
-    n = len(exp_ids)
-    if len(cur_sel) != n or len(cur_co) != 2 * n:
-        return None
-    f, l = key_span(exp_co, cur_co, exp_sel, cur_sel)
-    cur_ids = list(exp_ids)
-    if l <= f:
-        return cur_ids
-    eu = [i for i in range(f, l) if not exp_sel[i]]
-    cu = [i for i in range(f, l) if not cur_sel[i]]
-    es = [i for i in range(f, l) if exp_sel[i]]
-    cs = [i for i in range(f, l) if cur_sel[i]]
-    if len(eu) != len(cu) or len(es) != len(cs):
-        return None
-    for a, b in zip(eu, cu):
-        if exp_co[2 * a] != cur_co[2 * b] or exp_co[2 * a + 1] != cur_co[2 * b + 1]:
-            return None
-        cur_ids[b] = exp_ids[a]
-    for a, b in zip(es, cs):
-        cur_ids[b] = exp_ids[a]
-    return cur_ids
+    return (f // 2, (l + 1) // 2) if l > f else (0, 0)
 
 
 def selected_indices(sel):

@@ -1,0 +1,182 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Reading and writing a Key's shape-key F-curves: the one reader and the one writer every part
+of Mien goes through, and what a check takes of the curve between keys.
+
+A channel is a shape key other than the reference (Basis); its keys are the F-curve
+``key_blocks["NAME"].value``. Keys are read and written in bulk (foreach_get and foreach_set of
+co and the handles) as flat float32 arrays ``[t0, v0, t1, v1, ...]``, as Blender stores them.
+
+This module needs bpy and compat.py only, nothing else of the add-on: mien_check_export.py, which
+mien-check runs inside Blender without the add-on, loads it as mien_curves.py (with compat.py as
+mien_compat.py), so Check and mien-check read the same curves the same way.
+"""
+
+import array
+
+
+if __package__:
+    from . import compat
+else:
+    import mien_compat as compat  # noqa: F401  (loaded beside mien_check_export.py)
+
+# Keyframe interpolation (the enum's order, the same in every supported Blender): above BEZIER
+# are the easing modes (SINE ... ELASTIC), which no formula of the engine evaluates.
+CONSTANT, LINEAR, BEZIER = 0, 1, 2
+
+# The between-key sampling rule, shared by Check and mien-check: a segment the engine cannot
+# evaluate exactly (an easing mode, or any segment of a curve with active F-modifiers) is
+# evaluated by Blender at every 1/SAMPLES_PER_FRAME frame strictly between its keys.
+SAMPLES_PER_FRAME = 4
+
+KEY_PROPERTIES = ("interpolation", "handle_left_type", "handle_right_type", "easing")
+
+
+def data_path(name):
+    return compat.shape_key_path(name)
+
+
+def channel_blocks(key):
+    """The Key's shape keys that are channels: all but the reference key, in the Key's order."""
+    ref = key.reference_key
+    return [kb for kb in key.key_blocks if kb != ref]
+
+
+def neutral_value(slider_min, slider_max):
+    """A channel's rest value: 0 (the shape key off), clamped into its slider range."""
+    return min(max(0.0, slider_min), slider_max)
+
+
+def shape_key_curves(key):
+    """{data path: F-curve} of the Key's curves of shape-key values."""
+    return {fc.data_path: fc for fc in compat.key_fcurves(key)
+            if fc.array_index == 0 and fc.data_path.startswith("key_blocks[")}
+
+
+def floats(n):
+    return array.array("f", bytes(4 * n))
+
+
+def flags(n):
+    return array.array("b", bytes(n))
+
+
+def read_co(fc):
+    kp = fc.keyframe_points
+    co = floats(2 * len(kp))
+    if len(co):
+        kp.foreach_get("co", co)
+    return co
+
+
+def read_sel(fc):
+    kp = fc.keyframe_points
+    sel = flags(len(kp))
+    if len(sel):
+        kp.foreach_get("select_control_point", sel)
+    return sel
+
+
+def read_fcurve(fc, with_handles=True):
+    """(co, sel, handle_left, handle_right) of every key; the handles None without with_handles."""
+    co, sel = read_co(fc), read_sel(fc)
+    if not with_handles:
+        return co, sel, None, None
+    kp = fc.keyframe_points
+    hl, hr = floats(len(co)), floats(len(co))
+    if len(co):
+        kp.foreach_get("handle_left", hl)
+        kp.foreach_get("handle_right", hr)
+    return co, sel, hl, hr
+
+
+def read_ints(fc, prop):
+    kp = fc.keyframe_points
+    a = array.array("i", bytes(4 * len(kp)))
+    if len(a):
+        kp.foreach_get(prop, a)
+    return a
+
+
+def read_full(fc):
+    """Everything write_full needs to make an F-curve's keys exactly as they are now."""
+    co, sel, hl, hr = read_fcurve(fc)
+    out = {"co": co, "hl": hl, "hr": hr, "sel": sel}
+    for prop in KEY_PROPERTIES:
+        out[prop] = read_ints(fc, prop)
+    return out
+
+
+def resize(fc, n):
+    """Give fc exactly n keys: the last ones removed, or new ones added at the end."""
+    kp = fc.keyframe_points
+    for j in range(len(kp) - 1, n - 1, -1):
+        kp.remove(kp[j], fast=True)
+    if len(kp) < n:
+        kp.add(n - len(kp))
+
+
+def write_keys(fc, co, hl, hr, sel=None):
+    """The one writer: every key's position and handles (and selection) from flat arrays of
+    fc's length, in bulk. No FCurve.update(), which would recalculate automatic handles."""
+    kp = fc.keyframe_points
+    kp.foreach_set("co", co)
+    kp.foreach_set("handle_left", hl)
+    kp.foreach_set("handle_right", hr)
+    if sel is not None:
+        kp.foreach_set("select_control_point", sel)
+
+
+def write_key(kp, j, co, hl, hr):
+    """Key j from the same flat arrays, alone: a drag's few keys cost the same on any take."""
+    key = kp[j]
+    key.co = (co[2 * j], co[2 * j + 1])
+    key.handle_left = (hl[2 * j], hl[2 * j + 1])
+    key.handle_right = (hr[2 * j], hr[2 * j + 1])
+
+
+def write_full(fc, data):
+    """Make an F-curve's keys exactly `data` (from read_full)."""
+    resize(fc, len(data["co"]) // 2)
+    kp = fc.keyframe_points
+    for prop in KEY_PROPERTIES:
+        kp.foreach_set(prop, data[prop])
+    write_keys(fc, data["co"], data["hl"], data["hr"], data["sel"])
+
+
+def sample_times(t0, t1, per_frame=SAMPLES_PER_FRAME):
+    """The frames strictly between t0 and t1 at which a sampled segment is evaluated."""
+    step = 1.0 / per_frame
+    out = []
+    j = 1
+    while t0 + j * step < t1 - 1e-6:
+        out.append(t0 + j * step)
+        j += 1
+    return out
+
+
+class BetweenKeys:
+    """What a check takes of one F-curve beyond its keys (Check's mien_check_curves call and
+    mien-check's export alike). ``co`` every key; ``interpolation``, ``handle_left`` and
+    ``handle_right`` when some segment is Bezier and exact (no active F-modifier), else None;
+    ``samples`` flat [frame, value, ...] by fc.evaluate under the sampling rule above;
+    ``modified``: active F-modifiers change the curve, so every segment is sampled."""
+
+    __slots__ = ("co", "interpolation", "handle_left", "handle_right", "samples", "modified")
+
+    def __init__(self, fc, per_frame=SAMPLES_PER_FRAME):
+        co = read_co(fc)
+        n = len(co) // 2
+        interp = read_ints(fc, "interpolation")
+        self.co = co
+        self.modified = any(not m.mute for m in fc.modifiers)
+        self.interpolation = self.handle_left = self.handle_right = None
+        if not self.modified and BEZIER in interp[:n - 1]:
+            _co, _sel, self.handle_left, self.handle_right = read_fcurve(fc)
+            self.interpolation = interp
+        self.samples = array.array("d")
+        for j in range(n - 1):
+            if not self.modified and interp[j] <= BEZIER:
+                continue  # constant and linear stay between their keys; Bezier is exact
+            for t in sample_times(co[2 * j], co[2 * j + 2], per_frame):
+                self.samples.append(t)
+                self.samples.append(fc.evaluate(t))

@@ -1,0 +1,65 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Mien's state in the .blend and across undo and redo.
+
+The engine's state (requirements, their posed flags, expressions, actions, local constraints:
+mien_state_json) is an ID property of the Key, so it is saved with the file and Blender's undo
+brings it back with the curves. Undo, redo and loading a file drop the sessions (their F-curve
+references are dead); the next use builds them again from the curves and this property.
+
+Redo needs one more thing. A one-shot edit (a typed value, an inserted or deleted key, a script)
+is repaired after Blender pushed its undo step, so that step holds the unrepaired curves and a
+redo would bring them back. Mien remembers, per unrepaired state, what its repair made of it,
+and the redo handler shows the repair again.
+"""
+
+from . import compat, curves
+
+STATE_PROPERTY = "mien_state"  # ID property on the Key: mien_state_json, saved in the .blend
+
+MAX_REDO_REPAIRS = 64
+_redo_repairs = {}  # (Key name, digest of the unrepaired curves) -> (curves, state) repaired
+
+
+def saved_state(key):
+    """The state text stored on the Key, or None."""
+    text = key.get(STATE_PROPERTY)
+    return str(text) if text else None
+
+
+def store_state(key, text):
+    if key.get(STATE_PROPERTY) != text:
+        key[STATE_PROPERTY] = text
+
+
+def digest_key(key):
+    """Identity of the Key's key positions (not selection): to recognise a state on redo."""
+    paths = curves.shape_key_curves(key)
+    parts = []
+    for kb in curves.channel_blocks(key):
+        fc = paths.get(curves.data_path(kb.name))
+        parts.append(b"-" if fc is None else curves.read_co(fc).tobytes())
+    return hash(b"|".join(parts))
+
+
+def remember_repair(key, before_digest, fcurves):
+    """The curves `fcurves` (and the Key's state) are the repair of the state `before_digest`."""
+    if before_digest is None:
+        return
+    data = {fc.data_path: curves.read_full(fc) for fc in fcurves}
+    _redo_repairs[(key.name, before_digest)] = (data, key.get(STATE_PROPERTY))
+    while len(_redo_repairs) > MAX_REDO_REPAIRS:
+        _redo_repairs.pop(next(iter(_redo_repairs)))
+
+
+def reapply_repair(key):
+    """After redo: if this state is one Mien had repaired, show the repair again."""
+    hit = _redo_repairs.get((key.name, digest_key(key)))
+    if hit is None:
+        return False
+    data, state = hit
+    for path, d in data.items():
+        fc = compat.find_fcurve(key, path) or compat.new_fcurve(key, path)
+        curves.write_full(fc, d)  # exactly as remembered: no FCurve.update()
+    if state is not None:
+        key[STATE_PROPERTY] = state
+    return True

@@ -1,0 +1,127 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The sessions of the open file, one per Key datablock, and the scene settings they work under.
+
+Everything that needs the session of the active object asks get_session(); undo, redo, loading
+a file and reloading the library drop them all (drop_sessions), and the next use builds them
+again from the curves and the state saved on the Key.
+"""
+
+import bpy
+
+from . import compat, engine
+from .session import Session
+
+_sessions = {}   # Key datablock name -> Session
+_messages = {}   # Key datablock name -> build error of the last attempt
+_other_digests = {}  # Key datablock name -> digest of the other slots' curves of its shared action
+
+
+def settings_of(scene):
+    return getattr(scene, "mien", None)
+
+
+def policy_of(scene):
+    s = settings_of(scene)
+    if s is None:
+        return engine.BLOCK_LOCAL, 24.0, False
+    flags = 0
+    if s.block_local:
+        flags |= engine.BLOCK_LOCAL
+    if s.block_left_to_right:
+        flags |= engine.BLOCK_LEFT_TO_RIGHT
+    if s.block_keep_timing:
+        flags |= engine.BLOCK_KEEP_TIMING
+    if s.block_keep_values:
+        flags |= engine.BLOCK_KEEP_VALUES
+    return flags, float(s.window), bool(s.enabled)
+
+
+def _settings_fn():
+    return policy_of(bpy.context.scene)
+
+
+def target_object(context=None):
+    ctx = context or bpy.context
+    obj = getattr(ctx, "object", None) or getattr(ctx, "active_object", None)
+    if obj is None:
+        vl = getattr(ctx, "view_layer", None)
+        obj = vl.objects.active if vl else None
+    if obj is None or obj.type != 'MESH' or obj.data.shape_keys is None:
+        return None
+    return obj
+
+
+def get_session(context=None, create=True, obj=None):
+    """The session of the active object's Key, built on first use."""
+    if not engine.available():
+        return None
+    obj = obj or target_object(context)
+    if obj is None:
+        return None
+    key = obj.data.shape_keys
+    s = _sessions.get(key.name)
+    if s is not None:
+        if bpy.data.shape_keys.get(key.name) is None:
+            _sessions.pop(key.name, None)
+            s = None
+        else:
+            return s
+    if not create:
+        return None
+    try:
+        s = Session(obj, _settings_fn)
+    except (engine.MienError, RuntimeError) as e:
+        _messages[key.name] = str(e)
+        return None
+    _messages.pop(key.name, None)
+    _sessions[key.name] = s
+    return s
+
+
+def session_error(obj):
+    if obj is None or obj.data.shape_keys is None:
+        return ""
+    return _messages.get(obj.data.shape_keys.name, "")
+
+
+def drop_sessions():
+    """Forget every session; an edit in progress is cancelled in the engine (Blender's curves
+    are left as they are: undo, redo or a load has replaced them already)."""
+    for s in _sessions.values():
+        if s.pending is not None:
+            s.pending.edit.cancel()
+            s.pending = None
+    _sessions.clear()
+    _other_digests.clear()
+
+
+def all_sessions():
+    return list(_sessions.values())
+
+
+def flush():
+    """Commit every pending edit (before saving, checking, or from tests)."""
+    for s in list(_sessions.values()):
+        if s.pending is not None:
+            s.process(full=True)
+            s.commit_pending(sort=True)
+
+
+def tag_redraw():
+    wm = bpy.context.window_manager
+    for win in wm.windows:
+        for area in win.screen.areas:
+            if area.type in {'GRAPH_EDITOR', 'DOPESHEET_EDITOR'}:
+                area.tag_redraw()
+
+
+def other_slots_changed(key):
+    """With an action shared by the object, mesh and Key (4.4+), an edit of any of their curves
+    updates the Action and the Key alike: tell the others' edits apart by their curves' digest."""
+    if not compat.shared_action(key):
+        _other_digests.pop(key.name, None)
+        return False
+    d = compat.other_slots_digest(key)
+    before = _other_digests.get(key.name)
+    _other_digests[key.name] = d
+    return before is not None and d != before
