@@ -1,6 +1,7 @@
-# Blender test suites (helper B): headless Blender (label "blender") and real-window tests
-# under Xvfb with simulated input (label "gui"). Both load the libmien built here through
-# MIEN_LIBRARY and keep TMPDIR and Blender's user config in scratch folders of the build tree.
+# Blender test suites: headless Blender (label "blender") and real-window tests under Xvfb with
+# simulated input (label "gui"). Both load the libmien built here through MIEN_LIBRARY and keep
+# TMPDIR and Blender's user config in scratch folders of the build tree. The headless suite
+# also runs the mien-check built here ($MIEN_CHECK, with the same Blender).
 find_program(MIEN_BLENDER blender)
 find_program(MIEN_XVFB_RUN xvfb-run)
 find_program(MIEN_TIMEOUT timeout)
@@ -18,7 +19,7 @@ else()
             --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/run.py)
   set_tests_properties(blender.headless PROPERTIES
     LABELS blender TIMEOUT 900
-    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>;TMPDIR=${_scratch}/headless/tmp;BLENDER_USER_CONFIG=${_scratch}/headless/config;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR};MIEN_HEADLESS_SUMMARY=${_scratch}/headless/summary.txt")
+    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>;TMPDIR=${_scratch}/headless/tmp;BLENDER_USER_CONFIG=${_scratch}/headless/config;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR};MIEN_HEADLESS_SUMMARY=${_scratch}/headless/summary.txt;MIEN_CHECK=$<TARGET_FILE:mien-check>")
 
   if(MIEN_XVFB_RUN)
     file(GLOB _gui_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gui/test_*.py)
@@ -54,10 +55,10 @@ foreach(label ${MIEN_BPY_LABELS})
     COMMAND ${MIEN_BPY_${label}_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/blender/run.py)
   set_tests_properties(blender.headless.${label} PROPERTIES
     LABELS "blender;bpy;${label}" TIMEOUT 900
-    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>;TMPDIR=${_s}/tmp;BLENDER_USER_CONFIG=${_s}/config;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR};MIEN_HEADLESS_SUMMARY=${_s}/summary.txt")
+    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>;TMPDIR=${_s}/tmp;BLENDER_USER_CONFIG=${_s}/config;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR};MIEN_HEADLESS_SUMMARY=${_s}/summary.txt;MIEN_CHECK=$<TARGET_FILE:mien-check>;MIEN_CHECK_BLENDER=${MIEN_BPY_${label}_BLENDER}")
 endforeach()
 
-# helper C's tests of the native checker live in tests/check/
+# the tests of the native checker live in tests/check/
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/check/CMakeLists.txt)
   add_subdirectory(check)
 endif()

@@ -79,6 +79,12 @@ def make_face(curves, sliders=None, name="Face", interpolation='LINEAR'):
     return obj
 
 
+def jaw_face():
+    """JawOpen keyed at frames 1, 10, 20, 60 (a peak of 0.2 at 10), Smile at 1, 15, 40."""
+    return make_face({"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
+                      "Smile": [(1, 0.1), (15, 0.3), (40, 0.1)]})
+
+
 def fcurve(obj, ch):
     return compat.find_fcurve(obj.data.shape_keys, path_of(ch))
 
