@@ -20,16 +20,17 @@ bl_info = {
 
 if "bpy" in locals():
     import importlib
-    for _m in ("engine", "compat", "curves", "keydiff", "persistence", "enforcement", "session",
-               "sessions", "checking", "handlers", "props", "ops", "ui", "overlay"):
+    for _m in ("engine", "compat", "curves", "keydiff", "persistence", "inserts", "enforcement",
+               "session", "sessions", "checking", "local_constraints", "handlers", "props", "ops",
+               "ui", "overlay"):
         if _m in locals():
             importlib.reload(locals()[_m])
 
 import bpy  # noqa: E402
 
 from . import engine  # noqa: E402
-from . import (compat, curves, keydiff, persistence, enforcement, session,  # noqa: E402,F401
-               sessions, checking, handlers, props, ops, ui, overlay)
+from . import (compat, curves, keydiff, persistence, inserts, enforcement,  # noqa: E402,F401
+               session, sessions, checking, local_constraints, handlers, props, ops, ui, overlay)
 
 _modules = (props, ops, ui, overlay, handlers)
 

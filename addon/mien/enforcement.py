@@ -15,17 +15,10 @@ import time
 
 import bpy
 
-from . import curves, engine, keydiff, persistence
+from . import curves, engine, inserts, keydiff, persistence
+from .keydiff import TIME_TOL, VALUE_TOL, near
 
 DEBUG = bool(os.environ.get("MIEN_DEBUG"))
-
-TIME_TOL = 0.5 + 1e-4      # half the default time grid (1 frame)
-VALUE_TOL = 0.5e-4 + 1e-6  # half the default value grid (1e-4), plus float32 rounding
-
-
-def near(a, b, tol):
-    return abs(a - b) <= tol
-
 
 class Pending:
     """An edit in progress (a drag, or a move typed or scripted), repaired from the good state."""
@@ -252,7 +245,7 @@ def _edit(s, changed, cur):
         key = s.key
         pre = _memory_parts(s, cur)
         if structural:
-            _structural(s, structural, cur, moves)
+            inserts.insert_and_delete(s, structural, cur, moves)
         else:
             _begin(s, moves, orders, stop_at_boundary=selection_move)
         post = _memory_parts(s)
@@ -475,62 +468,3 @@ def cancel_pending(s):
     for i in set(p.dirty) | set(p.channels):
         s.restore_good(i)
     p.edit.cancel()
-
-
-def _structural(s, chans, cur, moves):
-    """Keys inserted or deleted (keyframe_insert, I over a slider, X): mien_cp_insert and
-    mien_cp_remove; on conflict everything is put back as it was."""
-    flags, window = s.policy()
-    plan = []
-    for i in chans:
-        ch = s.channels[i]
-        g = ch.good
-        c = cur.get(i)
-        gco = g.co if g is not None else curves.floats(0)
-        cco = c[0] if c is not None else curves.floats(0)
-        ins, rem, _common = keydiff.time_diff(gco, cco)
-        plan.append((i, [(cco[2 * j], cco[2 * j + 1]) for j in ins],
-                     [g.ids[j] for j in rem] if g is not None else []))
-    try:
-        touched = set(chans)
-        for i, ins, rem in plan:
-            for cp in rem:
-                s.model.cp_remove(cp, flags, window)
-                touched.update(_changed_channels(s))
-            for t, v in ins:
-                cp = s.model.cp_insert(s.channels[i].cid, float(t), float(v), flags, window)
-                touched.update(_changed_channels(s))
-                nt, nv = s.model.cp_get(cp)
-                if not near(nt, t, TIME_TOL) or not near(nv, v, VALUE_TOL):
-                    raise engine.ConflictError(
-                        "mien_cp_insert", engine.ERROR_CONFLICT,
-                        "the new key cannot stay at frame %g, value %g" % (t, v),
-                        {"message": "the new key at frame %g cannot stay where it was put" % t,
-                         "requirements": s.model.conflict().get("requirements", [])})
-        if moves:
-            cps = list(moves)
-            s.model.change(cps, [float(moves[c][0]) for c in cps],
-                              [float(moves[c][1]) for c in cps], flags, window)
-            touched.update(_changed_channels(s))
-    except engine.MienError as e:
-        conflict = e.conflict if isinstance(e, engine.ConflictError) else {"message": e.message}
-        s.rollback()
-        for i in chans:
-            s.rewrite_from_good(i)
-        s.conflict = conflict or {"message": e.message}
-        names = ", ".join(s.conflict.get("requirements", []))
-        s.status = "Mien: no acceptable repair%s; the last good state is kept" % (
-            (" — conflicting: " + names) if names else (": " + e.message))
-        return
-    for i in sorted(touched):
-        s.sync_from_model(i)
-    s.version += 1
-    s.status = "Mien: %s" % ", ".join(
-        "%s %+d key%s" % (s.channels[i].name, len(ins) - len(rem),
-                          "" if abs(len(ins) - len(rem)) == 1 else "s")
-        for i, ins, rem in plan)
-    s.save_state()
-
-
-def _changed_channels(s):
-    return {s.by_cid[c] for c in s.model.changed_channels() if c in s.by_cid}

@@ -9,6 +9,14 @@ while a drag is in progress Blender re-sorts the array as a key passes a neighbo
 
 import array
 
+# Where a key the engine placed counts as where it was put: within half a grid step.
+TIME_TOL = 0.5 + 1e-4      # half the default time grid (1 frame)
+VALUE_TOL = 0.5e-4 + 1e-6  # half the default value grid (1e-4), plus float32 rounding
+
+
+def near(a, b, tol):
+    return abs(a - b) <= tol
+
 
 def same(a, b):
     """Equality of two arrays at C speed (array == array goes through Python floats)."""

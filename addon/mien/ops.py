@@ -6,7 +6,7 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
-from . import checking, engine, sessions
+from . import checking, engine, local_constraints, sessions
 
 
 def _session_or_report(op, context):
@@ -258,51 +258,14 @@ class MIEN_OT_insert_expression(bpy.types.Operator):
         return {'FINISHED'}
 
 
-LOCAL_KINDS = [
-    ('SAME_TIME', "Same Time", "All selected keys at the same time", engine.LOCAL_SAME_TIME),
-    ('TIME_DIFF', "Time Gap", "The second key (in time) follows the first by a gap in the range",
-     engine.LOCAL_TIME_DIFF),
-    ('VALUE_RATIO', "Value Ratio", "Value of the second key divided by the first, in the range",
-     engine.LOCAL_VALUE_RATIO),
-    ('VALUE_DIFF', "Value Difference", "Value of the second key minus the first, in the range",
-     engine.LOCAL_VALUE_DIFF),
-    ('TIME_RANGE', "Time Range", "The key's time in the range (frames)", engine.LOCAL_TIME_RANGE),
-    ('VALUE_RANGE', "Value Range", "The key's value in the range", engine.LOCAL_VALUE_RANGE),
-    ('SPEED', "Speed", "Value change per frame between two keys, in the range", engine.LOCAL_SPEED),
-    ('DURATION_RATIO', "Duration Ratio",
-     "(t1 - t0) / (t3 - t2) of four keys in time order, in the range", engine.LOCAL_DURATION_RATIO),
-]
-_KIND_CODE = {k[0]: k[3] for k in LOCAL_KINDS}
-
-
-def _measure(kind, pts):
-    """Current value of the constrained quantity for keys [(t, v)] in order."""
-    if kind == 'TIME_DIFF':
-        return pts[1][0] - pts[0][0]
-    if kind == 'VALUE_DIFF':
-        return pts[1][1] - pts[0][1]
-    if kind == 'VALUE_RATIO':
-        return pts[1][1] / pts[0][1] if pts[0][1] else None
-    if kind == 'TIME_RANGE':
-        return pts[0][0]
-    if kind == 'VALUE_RANGE':
-        return pts[0][1]
-    if kind == 'SPEED':
-        dt = pts[1][0] - pts[0][0]
-        return (pts[1][1] - pts[0][1]) / dt if dt else None
-    if kind == 'DURATION_RATIO':
-        d = pts[3][0] - pts[2][0]
-        return (pts[1][0] - pts[0][0]) / d if d else None
-    return 0.0
-
-
 class MIEN_OT_add_local_constraint(bpy.types.Operator):
     """Add a one-time constraint on the selected keys (keys taken in time order, then channel order)"""
     bl_idname = "mien.add_local_constraint"
     bl_label = "Add Local Constraint"
     bl_options = {'REGISTER', 'UNDO'}
 
-    kind: EnumProperty(name="Kind", items=[k[:3] for k in LOCAL_KINDS], default='SAME_TIME')
+    kind: EnumProperty(name="Kind", items=[k[:3] for k in local_constraints.KINDS],
+                       default='SAME_TIME')
     lo: FloatProperty(name="From", default=0.0)
     hi: FloatProperty(name="To", default=0.0)
     name: StringProperty(name="Name", default="", options={'SKIP_SAVE'})
@@ -311,21 +274,11 @@ class MIEN_OT_add_local_constraint(bpy.types.Operator):
     def poll(cls, context):
         return _poll(context)
 
-    def _points(self, context):
-        s = sessions.get_session(context)
-        if s is None:
-            return None, []
-        cps = s.selected_cps()
-        pts = sorted(((s.channels[s.cp_channel[c]].good.pos(c), s.cp_channel[c], c) for c in cps),
-                     key=lambda x: (x[0][0], x[1]))
-        return s, pts
-
     def invoke(self, context, event):
         sessions.flush()
-        _s, pts = self._points(context)
-        arity = engine.LOCAL_ARITY[_KIND_CODE[self.kind]]
-        if arity > 0 and len(pts) == arity:
-            m = _measure(self.kind, [p[0] for p in pts])
+        s = sessions.get_session(context)
+        if s is not None:
+            m = local_constraints.measure(self.kind, local_constraints.selected_points(s))
             if m is not None:
                 self.lo = self.hi = m
         return context.window_manager.invoke_props_dialog(self)
@@ -335,22 +288,19 @@ class MIEN_OT_add_local_constraint(bpy.types.Operator):
         if s is None:
             return {'CANCELLED'}
         sessions.flush()
-        s, pts = self._points(context)
-        code = _KIND_CODE[self.kind]
-        arity = engine.LOCAL_ARITY[code]
-        if (arity > 0 and len(pts) != arity) or (arity < 0 and len(pts) < 2):
-            self.report({'ERROR'}, "%s needs %s selected keys, %d are selected" % (
-                self.kind.replace("_", " ").title(), arity if arity > 0 else "two or more",
-                len(pts)))
+        pts = local_constraints.selected_points(s)
+        problem = local_constraints.selection_problem(self.kind, len(pts))
+        if problem:
+            self.report({'ERROR'}, problem)
             return {'CANCELLED'}
         if self.lo > self.hi:
             self.report({'ERROR'}, "The range is reversed: From %g is above To %g" % (self.lo, self.hi))
             return {'CANCELLED'}
-        name = self.name or "%s %s" % (self.kind.replace("_", " ").lower(),
-                                       ",".join(s.channels[p[1]].name for p in pts[:2]))
+        name = self.name or local_constraints.default_name(s, self.kind, pts)
         flags, window = s.policy()
         try:
-            s.model.local_add(name, code, [p[2] for p in pts], self.lo, self.hi, flags, window)
+            s.model.local_add(name, local_constraints.KIND_CODE[self.kind], [p[2] for p in pts],
+                              self.lo, self.hi, flags, window)
         except engine.MienError as e:
             _remember_conflict(context, e)
             self.report({'ERROR'}, "Cannot add %s: %s" % (name, _conflict_text(e)))

@@ -3,7 +3,7 @@
 
 import bpy
 
-from . import compat, engine, overlay, sessions
+from . import compat, engine, local_constraints, overlay, sessions
 
 
 class MIEN_UL_violations(bpy.types.UIList):
@@ -248,10 +248,7 @@ class MIEN_PT_local(_MienPanel, bpy.types.Panel):
         col = self.layout.column(align=True)
         col.label(text="From the selected keys:")
         grid = col.grid_flow(columns=2, align=True)
-        for kind, label in (('SAME_TIME', "Same Time"), ('TIME_DIFF', "Time Gap"),
-                            ('VALUE_RATIO', "Value Ratio"), ('VALUE_DIFF', "Value Difference"),
-                            ('TIME_RANGE', "Time Range"), ('VALUE_RANGE', "Value Range"),
-                            ('SPEED', "Speed"), ('DURATION_RATIO', "Duration Ratio")):
+        for kind, label, _description, _code in local_constraints.KINDS:
             op = grid.operator("mien.add_local_constraint", text=label)
             op.kind = kind
 
