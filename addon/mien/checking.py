@@ -8,7 +8,6 @@ the engine for the closest animation meeting every posed requirement (mien_solve
 applies it, or only lists what it would change.
 """
 
-import array
 import json
 
 import bpy
@@ -81,7 +80,7 @@ def check_summary(report):
 
 # ---------------------------------------------------------------------- jump to a violation
 def _violation_selection(s, cps, names, frames):
-    """Per channel with keys: (channel, its keys' selection, the channel is involved)."""
+    """Per channel with keys: (index, its keys' selection, the channel is involved)."""
     wanted_channels = {s.cp_channel[cp] for cp in cps if cp in s.cp_channel}
     fs = {keydiff.f32(f) for f in frames}
     out = []
@@ -91,7 +90,7 @@ def _violation_selection(s, cps, names, frames):
         sel = [cp in cps for cp in ch.good.ids]
         if not cps and ch.name in names and frames:
             sel = [x or ch.good.co[2 * j] in fs for j, x in enumerate(sel)]
-        out.append((ch, sel, any(sel) or i in wanted_channels))
+        out.append((i, sel, any(sel) or i in wanted_channels))
     return out
 
 
@@ -116,22 +115,14 @@ def jump_to_violation(context, s, item):
     cps = set(json.loads(item.cps_json or "[]"))
     names = [c.strip() for c in item.channels.split(",") if c.strip()]
     chosen = _violation_selection(s, cps, names, frames)
-    for ch, sel, involved in chosen:
+    for i, sel, involved in chosen:
+        ch = s.channels[i]
         ch.fcurve.select = involved
-        select_keys(ch.fcurve, _with_neighbours(ch, sel))
+        curves.select_keys(ch.fcurve, _with_neighbours(ch, sel))
     if chosen:
         frame_selected_keys(context)
-    for ch, sel, _involved in chosen:  # the selection the user gets: exactly the violation's keys
-        select_keys(ch.fcurve, sel)
-        ch.good.sel = array.array("b", [1 if x else 0 for x in sel])
-        ch.shown.sel = array.array("b", ch.good.sel)
-
-
-def select_keys(fc, sel):
-    kp = fc.keyframe_points
-    kp.foreach_set("select_control_point", sel)
-    kp.foreach_set("select_left_handle", sel)
-    kp.foreach_set("select_right_handle", sel)
+    for i, sel, _involved in chosen:  # the selection the user gets: exactly the violation's keys
+        s.select_keys(i, sel)
 
 
 def frame_selected_keys(context):

@@ -89,6 +89,16 @@ def read_fcurve(fc, with_handles=True):
     return co, sel, hl, hr
 
 
+def read_key(kp, j):
+    """(t, v) of key j of keyframe points kp, or None when it is not selected: a drag's grabbed
+    keys are read alone, so a mouse move costs the same on any take."""
+    k = kp[j]
+    if not k.select_control_point:
+        return None
+    t, v = k.co
+    return t, v
+
+
 def read_ints(fc, prop):
     kp = fc.keyframe_points
     a = array.array("i", bytes(4 * len(kp)))
@@ -124,6 +134,31 @@ def write_keys(fc, co, hl, hr, sel=None):
     kp.foreach_set("handle_right", hr)
     if sel is not None:
         kp.foreach_set("select_control_point", sel)
+
+
+def remove_keys(fc, keep):
+    """Remove the keys whose time is not in the set `keep`."""
+    kp = fc.keyframe_points
+    co = read_co(fc)
+    for j in range(len(co) // 2 - 1, -1, -1):
+        if co[2 * j] not in keep:
+            kp.remove(kp[j], fast=True)
+
+
+def insert_key(fc, t, v, free_handles=False):
+    """A new key, with the handles Blender gives it (or FREE ones, to be written next)."""
+    k = fc.keyframe_points.insert(t, v, options={'FAST'})
+    if free_handles:
+        k.handle_left_type = 'FREE'
+        k.handle_right_type = 'FREE'
+
+
+def select_keys(fc, sel):
+    """Select exactly the keys flagged in sel, with their handles."""
+    kp = fc.keyframe_points
+    kp.foreach_set("select_control_point", sel)
+    kp.foreach_set("select_left_handle", sel)
+    kp.foreach_set("select_right_handle", sel)
 
 
 def write_key(kp, j, co, hl, hr):

@@ -133,12 +133,11 @@ def _continue_pending(s):
         got = {}
         where = shown.index
         for cp in p.by_channel.get(i, ()):
-            k = kp[where[cp]]
-            if not k.select_control_point:
+            tv = curves.read_key(kp, where[cp])
+            if tv is None:  # re-sorted: another key is in that slot now
                 got = None
                 break
-            t, v = k.co
-            got[cp] = (t, v)
+            got[cp] = tv
         if got is not None:
             for cp, tv in got.items():
                 j = where[cp]

@@ -291,22 +291,17 @@ class Session:
             ch.show_good(None)
             return
         fc = self._ensure_fcurve(i)
-        kp = fc.keyframe_points
         old = ch.good
         # the times the kept CPs have in Blender now (a moved CP is not a removed key)
         known = old.index if old is not None else {}
         kept_times = {old.co[2 * known[cp]] for cp in ids if cp in known}
-        want = {keydiff.f32(t) for t in ts} | kept_times
-        co = curves.read_co(fc)
-        for j in range(len(co) // 2 - 1, -1, -1):
-            if co[2 * j] not in want:
-                kp.remove(kp[j], fast=True)
+        curves.remove_keys(fc, {keydiff.f32(t) for t in ts} | kept_times)
         have = set(curves.read_co(fc)[0::2])
         for cp, t, v in zip(ids, ts, vs):
             if keydiff.f32(t) not in have and not (cp in known and old.co[2 * known[cp]] in have):
-                kp.insert(t, v, options={'FAST'})
+                curves.insert_key(fc, t, v)
         fc.update()
-        if len(kp) != len(ids):
+        if len(fc.keyframe_points) != len(ids):
             curves.resize(fc, len(ids))  # slot by slot, as a last resort
         co, _sel, hl, hr = curves.read_fcurve(fc)
         for j in range(len(ids)):  # slot j holds CP ids[j]
@@ -359,18 +354,11 @@ class Session:
             ch.show_good(None)
             return
         fc = self._ensure_fcurve(i)
-        kp = fc.keyframe_points
-        good_times = set(g.co[0::2])
-        co = curves.read_co(fc)
-        for j in reversed(range(len(co) // 2)):  # the inserted keys
-            if co[2 * j] not in good_times:
-                kp.remove(kp[j], fast=True)
+        curves.remove_keys(fc, set(g.co[0::2]))  # the inserted keys
         have = set(curves.read_co(fc)[0::2])
         for j in range(g.n):  # the deleted ones
             if g.co[2 * j] not in have:
-                k = kp.insert(g.co[2 * j], g.co[2 * j + 1], options={'FAST'})
-                k.handle_left_type = 'FREE'
-                k.handle_right_type = 'FREE'
+                curves.insert_key(fc, g.co[2 * j], g.co[2 * j + 1], free_handles=True)
         curves.write_keys(fc, g.co, g.hl, g.hr, g.sel)  # sorted by time, as g is
         ch.show_good(g)
 
@@ -413,6 +401,13 @@ class Session:
                 continue
             out.extend(ch.shown.ids[j] for j in keydiff.selected_indices(sel))
         return out
+
+    def select_keys(self, i, sel):
+        """Select exactly the keys of channel i flagged in sel (a list of bools)."""
+        ch = self.channels[i]
+        curves.select_keys(ch.fcurve, sel)
+        ch.good.sel = array.array("b", [1 if x else 0 for x in sel])
+        ch.shown.sel = array.array("b", ch.good.sel)
 
     def channel_of_cp(self, cp):
         return self.channels[self.cp_channel[cp]]
