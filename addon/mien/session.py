@@ -423,5 +423,11 @@ class Session:
     def cancel_pending(self):
         enforcement.cancel_pending(self)
 
+    def forget_pending(self):
+        """Drop the edit in progress in the engine without touching Blender's curves."""
+        if self.pending is not None:
+            self.pending.edit.cancel()
+            self.pending = None
+
     def poll_transform_end(self):
         return enforcement.poll_transform_end(self)

@@ -85,12 +85,10 @@ def session_error(obj):
 
 
 def drop_sessions():
-    """Forget every session; an edit in progress is cancelled in the engine (Blender's curves
-    are left as they are: undo, redo or a load has replaced them already)."""
+    """Forget every session and the edits in progress (Blender's curves are left as they are:
+    undo, redo or a load has replaced them already)."""
     for s in _sessions.values():
-        if s.pending is not None:
-            s.pending.edit.cancel()
-            s.pending = None
+        s.forget_pending()
     _sessions.clear()
     _other_digests.clear()
 

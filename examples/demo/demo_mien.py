@@ -13,7 +13,7 @@ import os
 
 import bpy
 
-# Requirement sets posed by the demo (helper R's examples; see docs/requirements-format.md).
+# Requirement sets posed by the demo (examples/requirements/; see docs/requirements-format.md).
 REQUIREMENT_FILES = [
     "examples/requirements/arkit-physical.toml",     # source: physical
     "examples/requirements/repertoire.toml",         # source: repertoire

@@ -1,7 +1,7 @@
-"""The add-on's Check between keys (issue 5): Bezier segments are evaluated exactly by the
+"""The add-on's Check between keys: Bezier segments are evaluated exactly by the
 engine (mien_check_curves, from the keys, handles and interpolation read with foreach_get), so
 the reported peak is the curve's true top as Blender's own fc.evaluate draws it; easing
-segments are sampled with fc.evaluate. Helper C's test (the rest of tests/blender is helper B's)."""
+segments are sampled with fc.evaluate."""
 import json
 
 import bpy
@@ -69,7 +69,7 @@ def test_exact_bezier_peaks_are_reported(enable):
         assert v.measured <= top_v + 1e-5, (frame, v.measured, top_t, top_v)
         assert abs(frame - top_t) < 0.01, (frame, top_t)
         assert (v.allowed_lo, v.allowed_hi) == (0.0, pytest.approx(0.8))
-        # Eight evenly spaced samples per segment (the add-on's former sampling) miss the top.
+        # Eight evenly spaced samples per segment would miss the top.
         coarse = max(fc.evaluate(a + (b - a) * k / 8) for k in range(1, 8))
         assert v.measured > coarse + 5e-4, (frame, v.measured, coarse)
     assert abs(f1 - 16) > 0.5  # unequal handles: not mid-way

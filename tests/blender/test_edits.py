@@ -166,8 +166,9 @@ def test_keyframe_insert_conflict_removes_key(enable):
     assert keys(obj, "JawOpen") == before
     assert s.model.channel_cp_count(0) == 4
     assert "no acceptable repair" in s.status
-    # libmien's cp_insert moved the new key to frame 14 instead of reporting a conflict (reported
-    # to the lead); the add-on refuses that, so the message names the frame, not the requirement
+    # libmien's cp_insert may find the new key room elsewhere (frame 14) rather than report a
+    # conflict; the add-on refuses a key that cannot stay where it was put, so the message
+    # names the frame, not the requirement
     assert "frame 12" in s.status or "key gap" in s.status
 
 

@@ -1,4 +1,4 @@
-"""Check and Repair on a real Live Link Face take in a real window (issue 5, Blender side).
+"""Check and Repair on a real Live Link Face take in a real window.
 
 facial_30fps.blend: 52 channels, 1913 keys each, with 9 keys above the slider maximum 1.0.
 1. Check runs as a modal operator with Blender's progress indicator: invoking it returns at
