@@ -593,27 +593,24 @@ class Edit:
             self._h, _dbl(times), _dbl(values), len(times), flags, byref(reached)))
         return reached.value
 
-    def statuses(self):
-        """{cp: (time_status, value_status)}; CPs not listed are blocking."""
+    def _per_cp(self, count_fn, fill_fn, item):
+        """{cp: (a, b)} from a count call and a call filling the CPs and two arrays of `item`."""
         n = c_int32()
-        self._check("mien_edit_status_count", self._lib.mien_edit_status_count(self._h, byref(n)))
+        self._check(count_fn, getattr(self._lib, count_fn)(self._h, byref(n)))
         k = n.value
         cps = (c_int64 * max(k, 1))()
-        ts = (c_int32 * max(k, 1))()
-        vs = (c_int32 * max(k, 1))()
-        self._check("mien_edit_status", self._lib.mien_edit_status(self._h, cps, ts, vs, k))
-        return {cps[i]: (ts[i], vs[i]) for i in range(k)}
+        a = (item * max(k, 1))()
+        b = (item * max(k, 1))()
+        self._check(fill_fn, getattr(self._lib, fill_fn)(self._h, cps, a, b, k))
+        return {cps[i]: (a[i], b[i]) for i in range(k)}
+
+    def statuses(self):
+        """{cp: (time_status, value_status)}; CPs not listed are blocking."""
+        return self._per_cp("mien_edit_status_count", "mien_edit_status", c_int32)
 
     def changes(self):
         """{cp: (time, value)} for CPs whose time or value differ from the model."""
-        n = c_int32()
-        self._check("mien_edit_change_count", self._lib.mien_edit_change_count(self._h, byref(n)))
-        k = n.value
-        cps = (c_int64 * max(k, 1))()
-        ts = (c_double * max(k, 1))()
-        vs = (c_double * max(k, 1))()
-        self._check("mien_edit_changes", self._lib.mien_edit_changes(self._h, cps, ts, vs, k))
-        return {cps[i]: (ts[i], vs[i]) for i in range(k)}
+        return self._per_cp("mien_edit_change_count", "mien_edit_changes", c_double)
 
     def commit(self):
         """Write the result into the model. The edit is gone afterwards, committed or not: a

@@ -51,6 +51,28 @@ def _after_model_change(s):
     sessions.tag_redraw()
 
 
+def _change_model(op, s, change):
+    """change(model) (load, pose or withdraw requirements) and show the result in Blender.
+    False when the engine refused it (reported; nothing changed)."""
+    sessions.flush()
+    try:
+        change(s.model)
+    except engine.MienError as e:
+        op.report({'ERROR'}, e.message)
+        return False
+    _after_model_change(s)
+    return True
+
+
+class _OnActiveObject:
+    """Operators that work on the active object's shape keys: available with a library and a
+    mesh with shape keys."""
+
+    @classmethod
+    def poll(cls, context):
+        return _poll(context)
+
+
 class MIEN_OT_reload_library(bpy.types.Operator):
     """Load libmien again (after installing or rebuilding it)"""
     bl_idname = "mien.reload_library"
@@ -69,7 +91,7 @@ class MIEN_OT_reload_library(bpy.types.Operator):
         return {'CANCELLED'}
 
 
-class MIEN_OT_load_requirements(bpy.types.Operator, ImportHelper):
+class MIEN_OT_load_requirements(_OnActiveObject, bpy.types.Operator, ImportHelper):
     """Load a requirement file (TOML) and pose all its requirements on the active object's shape keys"""
     bl_idname = "mien.load_requirements"
     bl_label = "Load Requirements"
@@ -78,36 +100,23 @@ class MIEN_OT_load_requirements(bpy.types.Operator, ImportHelper):
     filename_ext = ".toml"
     filter_glob: StringProperty(default="*.toml", options={'HIDDEN'})
 
-    @classmethod
-    def poll(cls, context):
-        return _poll(context)
-
     def execute(self, context):
         s = _session_or_report(self, context)
         if s is None:
             return {'CANCELLED'}
-        sessions.flush()
-        try:
-            s.model.requirements_load_file(bpy.path.abspath(self.filepath))
-        except engine.MienError as e:
-            self.report({'ERROR'}, e.message)
+        if not _change_model(self, s, lambda m: m.requirements_load_file(bpy.path.abspath(self.filepath))):
             return {'CANCELLED'}
-        _after_model_change(s)
         self.report({'INFO'}, "Loaded requirements from %s" % self.filepath)
         return {'FINISHED'}
 
 
-class MIEN_OT_load_requirements_text(bpy.types.Operator):
+class MIEN_OT_load_requirements_text(_OnActiveObject, bpy.types.Operator):
     """Load requirements (TOML) from a text datablock and pose them"""
     bl_idname = "mien.load_requirements_text"
     bl_label = "Load Requirements from Text"
     bl_options = {'REGISTER', 'UNDO'}
 
     text: StringProperty(name="Text", description="Name of the text datablock")
-
-    @classmethod
-    def poll(cls, context):
-        return _poll(context)
 
     def invoke(self, context, event):
         st = getattr(context.space_data, "text", None)
@@ -126,18 +135,13 @@ class MIEN_OT_load_requirements_text(bpy.types.Operator):
         if t is None:
             self.report({'ERROR'}, "No text datablock named %r" % self.text)
             return {'CANCELLED'}
-        sessions.flush()
-        try:
-            s.model.requirements_load_string(t.as_string(), t.name)
-        except engine.MienError as e:
-            self.report({'ERROR'}, e.message)
+        if not _change_model(self, s, lambda m: m.requirements_load_string(t.as_string(), t.name)):
             return {'CANCELLED'}
-        _after_model_change(s)
         self.report({'INFO'}, "Loaded requirements from text %s" % t.name)
         return {'FINISHED'}
 
 
-class MIEN_OT_pose_set(bpy.types.Operator):
+class MIEN_OT_pose_set(_OnActiveObject, bpy.types.Operator):
     """Pose or withdraw a whole requirement set"""
     bl_idname = "mien.pose_set"
     bl_label = "Pose Requirement Set"
@@ -145,10 +149,6 @@ class MIEN_OT_pose_set(bpy.types.Operator):
 
     set_name: StringProperty(name="Set")
     posed: BoolProperty(name="Posed", default=True)
-
-    @classmethod
-    def poll(cls, context):
-        return _poll(context)
 
     @classmethod
     def description(cls, context, props):
@@ -159,17 +159,11 @@ class MIEN_OT_pose_set(bpy.types.Operator):
         s = _session_or_report(self, context)
         if s is None:
             return {'CANCELLED'}
-        sessions.flush()
-        try:
-            s.model.set_posed(self.set_name, self.posed)
-        except engine.MienError as e:
-            self.report({'ERROR'}, e.message)
-            return {'CANCELLED'}
-        _after_model_change(s)
-        return {'FINISHED'}
+        ok = _change_model(self, s, lambda m: m.set_posed(self.set_name, self.posed))
+        return {'FINISHED'} if ok else {'CANCELLED'}
 
 
-class MIEN_OT_pose_source(bpy.types.Operator):
+class MIEN_OT_pose_source(_OnActiveObject, bpy.types.Operator):
     """Pose or withdraw every requirement of one source (physical, repertoire, storyboard, animator)"""
     bl_idname = "mien.pose_source"
     bl_label = "Pose Requirement Source"
@@ -178,35 +172,21 @@ class MIEN_OT_pose_source(bpy.types.Operator):
     source: StringProperty(name="Source")
     posed: BoolProperty(name="Posed", default=True)
 
-    @classmethod
-    def poll(cls, context):
-        return _poll(context)
-
     def execute(self, context):
         s = _session_or_report(self, context)
         if s is None:
             return {'CANCELLED'}
-        sessions.flush()
-        try:
-            s.model.source_posed(self.source, self.posed)
-        except engine.MienError as e:
-            self.report({'ERROR'}, e.message)
-            return {'CANCELLED'}
-        _after_model_change(s)
-        return {'FINISHED'}
+        ok = _change_model(self, s, lambda m: m.source_posed(self.source, self.posed))
+        return {'FINISHED'} if ok else {'CANCELLED'}
 
 
-class MIEN_OT_load_expressions(bpy.types.Operator):
+class MIEN_OT_load_expressions(_OnActiveObject, bpy.types.Operator):
     """Load the expression library (a folder of *.toml files, or one file)"""
     bl_idname = "mien.load_expressions"
     bl_label = "Load Expression Library"
     bl_options = {'REGISTER', 'UNDO'}
 
     path: StringProperty(name="Path", subtype='FILE_PATH')
-
-    @classmethod
-    def poll(cls, context):
-        return _poll(context)
 
     def execute(self, context):
         s = _session_or_report(self, context)
@@ -258,7 +238,7 @@ class MIEN_OT_insert_expression(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class MIEN_OT_add_local_constraint(bpy.types.Operator):
+class MIEN_OT_add_local_constraint(_OnActiveObject, bpy.types.Operator):
     """Add a one-time constraint on the selected keys (keys taken in time order, then channel order)"""
     bl_idname = "mien.add_local_constraint"
     bl_label = "Add Local Constraint"
@@ -269,10 +249,6 @@ class MIEN_OT_add_local_constraint(bpy.types.Operator):
     lo: FloatProperty(name="From", default=0.0)
     hi: FloatProperty(name="To", default=0.0)
     name: StringProperty(name="Name", default="", options={'SKIP_SAVE'})
-
-    @classmethod
-    def poll(cls, context):
-        return _poll(context)
 
     def invoke(self, context, event):
         sessions.flush()
@@ -310,17 +286,13 @@ class MIEN_OT_add_local_constraint(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class MIEN_OT_check(bpy.types.Operator):
+class MIEN_OT_check(_OnActiveObject, bpy.types.Operator):
     """List every violated requirement of the active object's shape-key animation"""
     bl_idname = "mien.check"
     bl_label = "Check Requirements"
     bl_options = {'REGISTER'}
 
     _timer = None
-
-    @classmethod
-    def poll(cls, context):
-        return _poll(context)
 
     def execute(self, context):
         s = _session_or_report(self, context)
@@ -392,17 +364,13 @@ class MIEN_OT_check(bpy.types.Operator):
         wm.progress_end()
 
 
-class MIEN_OT_jump_to_violation(bpy.types.Operator):
+class MIEN_OT_jump_to_violation(_OnActiveObject, bpy.types.Operator):
     """Jump to the violation's frame and select its keys"""
     bl_idname = "mien.jump_to_violation"
     bl_label = "Jump to Violation"
     bl_options = {'REGISTER', 'UNDO'}
 
     index: IntProperty(name="Index", default=0, min=0)
-
-    @classmethod
-    def poll(cls, context):
-        return _poll(context)
 
     def execute(self, context):
         props = context.scene.mien
@@ -415,7 +383,7 @@ class MIEN_OT_jump_to_violation(bpy.types.Operator):
         return {'FINISHED'}
 
 
-class MIEN_OT_repair(bpy.types.Operator):
+class MIEN_OT_repair(_OnActiveObject, bpy.types.Operator):
     """Replace the animation with the closest one that meets every posed requirement (one undo step).
 Keep Timing, Keep Values and Left to Right (from the current frame) of the blocking policy protect
 keys here too"""
@@ -427,10 +395,6 @@ keys here too"""
     # only list again
     dry_run: BoolProperty(name="Dry Run", description="Only list what would change", default=False,
                           options={'SKIP_SAVE'})
-
-    @classmethod
-    def poll(cls, context):
-        return _poll(context)
 
     @classmethod
     def description(cls, context, props):

@@ -82,14 +82,23 @@ def _wrapped_label(layout, context, text, indent=0, icon='NONE'):
 
 
 class _MienPanel:
+    """Declared for the Graph Editor; _dopesheet_variant makes the Dope Sheet's twin."""
     bl_region_type = 'UI'
     bl_category = "Mien"
+    bl_space_type = 'GRAPH_EDITOR'
+
+
+class _SubPanel(_MienPanel):
+    bl_parent_id = "MIEN_PT_main_graph"
+
+
+class _SessionPanel(_SubPanel):
+    """A sub-panel shown once the active object has a session."""
 
 
 class MIEN_PT_main(_MienPanel, bpy.types.Panel):
     bl_label = "Mien"
     bl_idname = "MIEN_PT_main_graph"
-    bl_space_type = 'GRAPH_EDITOR'
 
     def draw(self, context):
         layout = self.layout
@@ -130,15 +139,9 @@ class MIEN_PT_main(_MienPanel, bpy.types.Panel):
             _wrapped_label(col, context, overlay.insertion_status(), indent=20, icon='INFO')
 
 
-class MIEN_PT_requirements(_MienPanel, bpy.types.Panel):
+class MIEN_PT_requirements(_SessionPanel, bpy.types.Panel):
     bl_label = "Requirements"
     bl_idname = "MIEN_PT_requirements_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
-
-    @classmethod
-    def poll(cls, context):
-        return engine.available() and sessions.get_session(context, create=False) is not None
 
     def draw(self, context):
         layout = self.layout
@@ -184,11 +187,9 @@ class MIEN_PT_requirements(_MienPanel, bpy.types.Panel):
                 op.posed = not posed
 
 
-class MIEN_PT_policy(_MienPanel, bpy.types.Panel):
+class MIEN_PT_policy(_SubPanel, bpy.types.Panel):
     bl_label = "Blocking Policy"
     bl_idname = "MIEN_PT_policy_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
 
     @classmethod
     def poll(cls, context):
@@ -206,16 +207,10 @@ class MIEN_PT_policy(_MienPanel, bpy.types.Panel):
         col.prop(props, "block_keep_values")
 
 
-class MIEN_PT_expressions(_MienPanel, bpy.types.Panel):
+class MIEN_PT_expressions(_SessionPanel, bpy.types.Panel):
     bl_label = "Expressions"
     bl_idname = "MIEN_PT_expressions_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
     bl_options = {'DEFAULT_CLOSED'}
-
-    @classmethod
-    def poll(cls, context):
-        return engine.available() and sessions.get_session(context, create=False) is not None
 
     def draw(self, context):
         props = context.scene.mien
@@ -233,16 +228,10 @@ class MIEN_PT_expressions(_MienPanel, bpy.types.Panel):
         layout.operator("mien.insert_expression", icon='ADD')
 
 
-class MIEN_PT_local(_MienPanel, bpy.types.Panel):
+class MIEN_PT_local(_SessionPanel, bpy.types.Panel):
     bl_label = "Local Constraints"
     bl_idname = "MIEN_PT_local_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
     bl_options = {'DEFAULT_CLOSED'}
-
-    @classmethod
-    def poll(cls, context):
-        return engine.available() and sessions.get_session(context, create=False) is not None
 
     def draw(self, context):
         col = self.layout.column(align=True)
@@ -253,11 +242,9 @@ class MIEN_PT_local(_MienPanel, bpy.types.Panel):
             op.kind = kind
 
 
-class MIEN_PT_conflict(_MienPanel, bpy.types.Panel):
+class MIEN_PT_conflict(_SubPanel, bpy.types.Panel):
     bl_label = "Last Conflict"
     bl_idname = "MIEN_PT_conflict_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
 
     @classmethod
     def poll(cls, context):
@@ -275,11 +262,9 @@ class MIEN_PT_conflict(_MienPanel, bpy.types.Panel):
                 col.label(text=name, icon='DOT')
 
 
-class MIEN_PT_check(_MienPanel, bpy.types.Panel):
+class MIEN_PT_check(_SubPanel, bpy.types.Panel):
     bl_label = "Check and Repair"
     bl_idname = "MIEN_PT_check_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
 
     @classmethod
     def poll(cls, context):
@@ -362,10 +347,11 @@ def _dopesheet_variant(cls):
     attrs = {k: v for k, v in cls.__dict__.items() if not k.startswith("__")}
     attrs["bl_space_type"] = 'DOPESHEET_EDITOR'
     attrs["bl_idname"] = cls.bl_idname.replace("_graph", "_dopesheet")
-    if "bl_parent_id" in attrs:
-        attrs["bl_parent_id"] = attrs["bl_parent_id"].replace("_graph", "_dopesheet")
+    parent = getattr(cls, "bl_parent_id", None)
+    if parent:
+        attrs["bl_parent_id"] = parent.replace("_graph", "_dopesheet")
     name = cls.__name__ + "_dopesheet"
-    return type(name, cls.__mro__[1:], attrs)
+    return type(name, cls.__bases__, attrs)
 
 
 classes = (MIEN_UL_violations, MIEN_MT_main) + _graph_panels + tuple(_dopesheet_variant(c) for c in _graph_panels)
