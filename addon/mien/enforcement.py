@@ -6,7 +6,8 @@ cancelled or undone.
 A drag is a Pending edit (mien_drag_begin) updated on every mouse move from the grabbed keys
 alone and committed once its transform has been confirmed; a one-shot change is committed at
 once. An edit with no acceptable repair shows the last good state and says why (paper 3.5).
-Every function takes the Session (session.py) and reads and writes Blender through its methods.
+Every function takes the Session (session.py); keys are read through curves.py and written
+through the session's methods.
 """
 
 import json
