@@ -3,7 +3,7 @@
 
 import bpy
 
-from . import compat, draw, engine, runtime
+from . import compat, engine, local_constraints, overlay, sessions
 
 
 class MIEN_UL_violations(bpy.types.UIList):
@@ -82,30 +82,39 @@ def _wrapped_label(layout, context, text, indent=0, icon='NONE'):
 
 
 class _MienPanel:
+    """Declared for the Graph Editor; _dopesheet_variant makes the Dope Sheet's twin."""
     bl_region_type = 'UI'
     bl_category = "Mien"
+    bl_space_type = 'GRAPH_EDITOR'
+
+
+class _SubPanel(_MienPanel):
+    bl_parent_id = "MIEN_PT_main_graph"
+
+
+class _SessionPanel(_SubPanel):
+    """A sub-panel shown once the active object has a session."""
 
 
 class MIEN_PT_main(_MienPanel, bpy.types.Panel):
     bl_label = "Mien"
     bl_idname = "MIEN_PT_main_graph"
-    bl_space_type = 'GRAPH_EDITOR'
 
     def draw(self, context):
         layout = self.layout
         if not _library_box(layout, context):
             return
         props = context.scene.mien
-        obj = runtime.target_object(context)
+        obj = sessions.target_object(context)
         layout.prop(props, "enabled", toggle=True,
                     icon='LOCKED' if props.enabled else 'UNLOCKED')
         if obj is None:
             _wrapped_label(layout, context, "Select a mesh with shape keys", indent=20, icon='INFO')
             return
-        s = runtime.get_session(context, create=props.enabled)
+        s = sessions.get_session(context, create=props.enabled)
         col = layout.column(align=True)
         if s is None:
-            err = runtime.session_error(obj)
+            err = sessions.session_error(obj)
             if err:
                 col.alert = True
                 _wrapped_label(col, context, err)
@@ -126,23 +135,17 @@ class MIEN_PT_main(_MienPanel, bpy.types.Panel):
         col = layout.column(align=True)  # one per row: side by side both labels clip
         col.prop(props, "show_overlay", toggle=True, icon='OVERLAY')
         col.prop(props, "show_insertion", toggle=True, icon='KEYFRAME')
-        if props.show_insertion and draw.insertion_status():
-            _wrapped_label(col, context, draw.insertion_status(), indent=20, icon='INFO')
+        if props.show_insertion and overlay.insertion_status():
+            _wrapped_label(col, context, overlay.insertion_status(), indent=20, icon='INFO')
 
 
-class MIEN_PT_requirements(_MienPanel, bpy.types.Panel):
+class MIEN_PT_requirements(_SessionPanel, bpy.types.Panel):
     bl_label = "Requirements"
     bl_idname = "MIEN_PT_requirements_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
-
-    @classmethod
-    def poll(cls, context):
-        return engine.available() and runtime.get_session(context, create=False) is not None
 
     def draw(self, context):
         layout = self.layout
-        s = runtime.get_session(context, create=False)
+        s = sessions.get_session(context, create=False)
         col = layout.column(align=True)
         col.operator("mien.load_requirements", icon='FILEBROWSER')
         col.operator("mien.load_requirements_text", text="From Text", icon='TEXT')
@@ -184,11 +187,9 @@ class MIEN_PT_requirements(_MienPanel, bpy.types.Panel):
                 op.posed = not posed
 
 
-class MIEN_PT_policy(_MienPanel, bpy.types.Panel):
+class MIEN_PT_policy(_SubPanel, bpy.types.Panel):
     bl_label = "Blocking Policy"
     bl_idname = "MIEN_PT_policy_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
 
     @classmethod
     def poll(cls, context):
@@ -206,16 +207,10 @@ class MIEN_PT_policy(_MienPanel, bpy.types.Panel):
         col.prop(props, "block_keep_values")
 
 
-class MIEN_PT_expressions(_MienPanel, bpy.types.Panel):
+class MIEN_PT_expressions(_SessionPanel, bpy.types.Panel):
     bl_label = "Expressions"
     bl_idname = "MIEN_PT_expressions_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
     bl_options = {'DEFAULT_CLOSED'}
-
-    @classmethod
-    def poll(cls, context):
-        return engine.available() and runtime.get_session(context, create=False) is not None
 
     def draw(self, context):
         props = context.scene.mien
@@ -233,34 +228,23 @@ class MIEN_PT_expressions(_MienPanel, bpy.types.Panel):
         layout.operator("mien.insert_expression", icon='ADD')
 
 
-class MIEN_PT_local(_MienPanel, bpy.types.Panel):
+class MIEN_PT_local(_SessionPanel, bpy.types.Panel):
     bl_label = "Local Constraints"
     bl_idname = "MIEN_PT_local_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
     bl_options = {'DEFAULT_CLOSED'}
-
-    @classmethod
-    def poll(cls, context):
-        return engine.available() and runtime.get_session(context, create=False) is not None
 
     def draw(self, context):
         col = self.layout.column(align=True)
         col.label(text="From the selected keys:")
         grid = col.grid_flow(columns=2, align=True)
-        for kind, label in (('SAME_TIME', "Same Time"), ('TIME_DIFF', "Time Gap"),
-                            ('VALUE_RATIO', "Value Ratio"), ('VALUE_DIFF', "Value Difference"),
-                            ('TIME_RANGE', "Time Range"), ('VALUE_RANGE', "Value Range"),
-                            ('SPEED', "Speed"), ('DURATION_RATIO', "Duration Ratio")):
+        for kind, label, _description, _code in local_constraints.KINDS:
             op = grid.operator("mien.add_local_constraint", text=label)
             op.kind = kind
 
 
-class MIEN_PT_conflict(_MienPanel, bpy.types.Panel):
+class MIEN_PT_conflict(_SubPanel, bpy.types.Panel):
     bl_label = "Last Conflict"
     bl_idname = "MIEN_PT_conflict_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
 
     @classmethod
     def poll(cls, context):
@@ -278,15 +262,13 @@ class MIEN_PT_conflict(_MienPanel, bpy.types.Panel):
                 col.label(text=name, icon='DOT')
 
 
-class MIEN_PT_check(_MienPanel, bpy.types.Panel):
+class MIEN_PT_check(_SubPanel, bpy.types.Panel):
     bl_label = "Check and Repair"
     bl_idname = "MIEN_PT_check_graph"
-    bl_space_type = 'GRAPH_EDITOR'
-    bl_parent_id = "MIEN_PT_main_graph"
 
     @classmethod
     def poll(cls, context):
-        return engine.available() and runtime.target_object(context) is not None
+        return engine.available() and sessions.target_object(context) is not None
 
     def draw(self, context):
         props = context.scene.mien
@@ -365,10 +347,11 @@ def _dopesheet_variant(cls):
     attrs = {k: v for k, v in cls.__dict__.items() if not k.startswith("__")}
     attrs["bl_space_type"] = 'DOPESHEET_EDITOR'
     attrs["bl_idname"] = cls.bl_idname.replace("_graph", "_dopesheet")
-    if "bl_parent_id" in attrs:
-        attrs["bl_parent_id"] = attrs["bl_parent_id"].replace("_graph", "_dopesheet")
+    parent = getattr(cls, "bl_parent_id", None)
+    if parent:
+        attrs["bl_parent_id"] = parent.replace("_graph", "_dopesheet")
     name = cls.__name__ + "_dopesheet"
-    return type(name, cls.__mro__[1:], attrs)
+    return type(name, cls.__bases__, attrs)
 
 
 classes = (MIEN_UL_violations, MIEN_MT_main) + _graph_panels + tuple(_dopesheet_variant(c) for c in _graph_panels)

@@ -1,14 +1,14 @@
-"""The add-on's Check between keys (issue 5): Bezier segments are evaluated exactly by the
+"""The add-on's Check between keys: Bezier segments are evaluated exactly by the
 engine (mien_check_curves, from the keys, handles and interpolation read with foreach_get), so
 the reported peak is the curve's true top as Blender's own fc.evaluate draws it; easing
-segments are sampled with fc.evaluate. Helper C's test (the rest of tests/blender is helper B's)."""
+segments are sampled with fc.evaluate."""
 import json
 
 import bpy
 import pytest
 
 from conftest import FACE_SET, fcurve, load_requirements, make_face
-from mien import ops
+from mien import checking
 
 JAW_RANGE = FACE_SET + '''[[requirement]]
 name = "jaw range"
@@ -69,7 +69,7 @@ def test_exact_bezier_peaks_are_reported(enable):
         assert v.measured <= top_v + 1e-5, (frame, v.measured, top_t, top_v)
         assert abs(frame - top_t) < 0.01, (frame, top_t)
         assert (v.allowed_lo, v.allowed_hi) == (0.0, pytest.approx(0.8))
-        # Eight evenly spaced samples per segment (the add-on's former sampling) miss the top.
+        # Eight evenly spaced samples per segment would miss the top.
         coarse = max(fc.evaluate(a + (b - a) * k / 8) for k in range(1, 8))
         assert v.measured > coarse + 5e-4, (frame, v.measured, coarse)
     assert abs(f1 - 16) > 0.5  # unequal handles: not mid-way
@@ -103,7 +103,7 @@ def test_linear_keys_have_nothing_between_them(enable):
     load_requirements(s, JAW_RANGE)
     assert bpy.ops.mien.check() == {'FINISHED'}
     assert list(bpy.context.scene.mien.violations) == []
-    ops.sample_between_keys(s, [0])
+    checking.sample_between_keys(s, [0])
     assert s.model.check()["samples"] == 0
     # the same keys as Bezier (auto-clamped handles: flat at the top key) stay inside too,
     # but are checked between the keys
@@ -111,6 +111,6 @@ def test_linear_keys_have_nothing_between_them(enable):
     for key in k:
         key.interpolation = 'BEZIER'
     fcurve(bpy.context.object, "JawOpen").update()
-    ops.sample_between_keys(s, [0])
+    checking.sample_between_keys(s, [0])
     report = s.model.check()
     assert report["violations"] == [] and report["samples"] == 0  # monotone segments: no extreme

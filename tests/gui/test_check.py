@@ -1,4 +1,4 @@
-"""Check and Repair on a real Live Link Face take in a real window (issue 5, Blender side).
+"""Check and Repair on a real Live Link Face take in a real window.
 
 facial_30fps.blend: 52 channels, 1913 keys each, with 9 keys above the slider maximum 1.0.
 1. Check runs as a modal operator with Blender's progress indicator: invoking it returns at
@@ -130,7 +130,7 @@ def scenario(res):
     with bpy.context.temp_override(window=win, area=area, region=reg):
         r = bpy.ops.mien.repair('EXEC_DEFAULT', True)
     yield 1.0
-    s = common.runtime.get_session()
+    s = common.sessions.get_session()
     left = [x for x in s.model.check().get("violations", [])]
     res.check(r == {'FINISHED'} and left == [], "after Repair nothing is violated (%d left)" % len(left))
     after = all_keys(O())
