@@ -157,10 +157,8 @@ def publish():
             "exit": instance.data.get("mienReport", {}).get("exit")}
 
 out = {"saved": publish()}
-action = face.data.shape_keys.animation_data.action
-for fc in action.fcurves:
-    fc.keyframe_points[1].co[1] = 0.97
-    fc.update()
+jaw.value = 0.97  # an unsaved edit: the key at frame 11 keyed again, as an animator would
+jaw.keyframe_insert("value", frame=11)
 out["unsaved"] = publish()
 out["filepath_after"] = bpy.data.filepath
 print("RESULT " + json.dumps(out))
