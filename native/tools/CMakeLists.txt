@@ -6,6 +6,10 @@ endif()
 add_executable(mien-check mien_check.cpp)
 target_link_libraries(mien-check PRIVATE mien_engine CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 target_compile_options(mien-check PRIVATE ${MIEN_WARNINGS})
+# Run from its build folder, mien-check uses the source tree's expression library by default;
+# installed, the copy in <prefix>/share/mien/expressions.
+target_compile_definitions(mien-check PRIVATE MIEN_BUILD_TOOLS_DIR="${CMAKE_CURRENT_BINARY_DIR}"
+                                              MIEN_SOURCE_EXPRESSIONS_DIR="${PROJECT_SOURCE_DIR}/expressions")
 
 # The Blender export script lives beside the binary in the build tree and in
 # <prefix>/share/mien once installed; mien-check looks in both (or $MIEN_BLENDER_EXPORT).
@@ -15,6 +19,7 @@ configure_file(mien_check_export.py ${CMAKE_CURRENT_BINARY_DIR}/mien_check_expor
 configure_file(${PROJECT_SOURCE_DIR}/addon/mien/compat.py ${CMAKE_CURRENT_BINARY_DIR}/mien_compat.py COPYONLY)
 install(TARGETS mien-check RUNTIME DESTINATION bin)
 install(FILES mien_check_export.py DESTINATION share/mien)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/expressions/ DESTINATION share/mien/expressions FILES_MATCHING PATTERN "*.toml")
 install(FILES ${PROJECT_SOURCE_DIR}/addon/mien/compat.py DESTINATION share/mien RENAME mien_compat.py)
 
 # Command tests (tests/check/): run the built binary on the real captures.

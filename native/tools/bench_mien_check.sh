@@ -1,14 +1,21 @@
 #!/usr/bin/env bash
-# Benchmark of mien-check (issue 5): one real capture as .csv (goal < 0.3 s) and as .blend
-# (goal < 2 s including Blender's start), and the same take concatenated 10 times (linearity).
+# Benchmark of mien-check: one real capture as .csv (goal < 0.3 s) and as .blend (goal < 2 s
+# including Blender's start), and synthetic takes of 1x, 10x and 100x the real one (the take
+# concatenated, timecodes shifted) for throughput (MB of CSV per second) and peak memory
+# (bytes of resident memory per key).
 #
-#   native/tools/bench_mien_check.sh [MIEN_CHECK] [RUNS]
+#   native/tools/bench_mien_check.sh [MIEN_CHECK] [RUNS] [OLD_MIEN_CHECK]
 #
 # MIEN_CHECK defaults to mien-check on PATH; RUNS (default 5) runs per case, the median and the
-# minimum wall time are printed, with user+sys CPU time. The capture's .blend is timed with
-# mien-check's short Blender start (the default) and with a usual one (MIEN_BLENDER_FULL_START=1). Needs python3 and, for the .blend
-# cases, Blender ($MIEN_BLENDER or blender). Data: $MIEN_SHARED_DIR (default: ../shared beside
-# the source tree), requirements: examples/requirements/livelinkface-take.toml.
+# minimum wall time are printed, with user+sys CPU time and the peak resident memory. With
+# OLD_MIEN_CHECK the .csv cases run the two binaries alternately (old, new, old, new, ...) in
+# one series, so that the machine's drift hits both alike. $MIEN_BENCH_SIZES (default "1 10")
+# lists the synthetic sizes; add 100 where the machine has the memory (about 1 KB per key
+# today: 100x is 10 M keys). The capture's .blend is timed with mien-check's short Blender
+# start (the default) and with a usual one (MIEN_BLENDER_FULL_START=1). Needs python3 and, for
+# the .blend cases, Blender ($MIEN_BLENDER or blender); MIEN_BENCH_NO_BLEND=1 leaves them out.
+# Data: $MIEN_SHARED_DIR (default: ../shared beside the source tree), requirements:
+# examples/requirements/livelinkface-take.toml.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -26,10 +33,13 @@ command -v "$check" >/dev/null || { echo "bench: cannot run $check" >&2; exit 2;
 tmp="$(mktemp -d "${TMPDIR:-/tmp}/mien-check-bench-XXXXXX")"
 trap 'rm -rf "$tmp"' EXIT
 
-# The take concatenated 10 times: timecodes shifted by the take's length plus one sample.
-python3 - "$data/facial.csv" "$tmp/facial_x10.csv" <<'EOF'
+old="${3:-}"
+sizes="${MIEN_BENCH_SIZES:-1 10}"
+# The take concatenated N times: timecodes shifted by the take's length plus one sample.
+for n in $sizes; do
+python3 - "$data/facial.csv" "$tmp/facial_x$n.csv" "$n" <<'EOF'
 import sys
-src, dst = sys.argv[1], sys.argv[2]
+src, dst, times = sys.argv[1], sys.argv[2], int(sys.argv[3])
 lines = open(src, encoding="utf-8").read().splitlines()
 header, rows = lines[0], [l for l in lines[1:] if l.strip()]
 def secs(tc):
@@ -45,14 +55,15 @@ t0 = secs(rows[0].split(",", 1)[0]); t1 = secs(rows[-1].split(",", 1)[0])
 span = t1 - t0 + 1 / 30
 with open(dst, "w", encoding="utf-8") as out:
     out.write(header + "\n")
-    for k in range(10):
+    for k in range(times):
         for r in rows:
             code, rest = r.split(",", 1)
             out.write(tc(secs(code) + k * span) + "," + rest + "\n")
 EOF
+done
 
 have_blender=0
-if command -v "$blender" >/dev/null; then
+if [ -z "${MIEN_BENCH_NO_BLEND:-}" ] && command -v "$blender" >/dev/null; then
   have_blender=1
   # The .blend concatenated 10 times: every F-curve's keys repeated, shifted by the take's length.
   cat > "$tmp/x10.py" <<'EOF'
@@ -111,9 +122,42 @@ print("%-34s median %6.3f s  min %6.3f s  cpu %6.3f s  (exit %d, %d runs)"
 EOF
 }
 
+# .csv takes: wall, CPU, peak memory per key and throughput; old and new alternately.
+csv_bench() {  # label input keys
+  python3 - "$runs" "$reqs" "$1" "$2" "$3" "$check" $old <<'EOF'
+import os, statistics, subprocess, sys, time
+runs, reqs, label, path, keys = int(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4], int(sys.argv[5])
+binaries = sys.argv[6:]
+names = ["new", "old"][:len(binaries)]
+size = os.path.getsize(path)
+stats = {n: ([], [], []) for n in names}
+for _ in range(runs):
+    for name, binary in zip(names[::-1], binaries[::-1]):  # the old one first in each pair
+        t = time.perf_counter()
+        p = subprocess.Popen([binary, path, "--requirements", reqs], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        err = p.stderr.read().decode(errors="replace")
+        _, status, ru = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t
+        rc = os.waitstatus_to_exitcode(status)
+        if rc not in (0, 1):
+            sys.exit("bench: %s (%s) failed (exit %d): %s" % (label, name, rc, err))
+        stats[name][0].append(wall)
+        stats[name][1].append(ru.ru_utime + ru.ru_stime)
+        stats[name][2].append(ru.ru_maxrss * 1024)
+for name in names:
+    walls, cpus, rss = stats[name]
+    med = statistics.median(walls)
+    print("%-30s %-3s median %7.3f s  min %7.3f s  cpu %7.3f s  %6.1f MB/s  peak %7.0f MB  %5.0f B/key  (%d runs)"
+          % (label, name, med, min(walls), statistics.median(cpus), size / 1e6 / med, max(rss) / 1e6,
+             max(rss) / keys, runs))
+EOF
+}
+
 echo "mien-check benchmark: $(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
-bench "facial.csv (1913 rows)" "$data/facial.csv"
-bench "facial x10 .csv (19130 rows)" "$tmp/facial_x10.csv"
+csv_bench "facial.csv (1913 rows)" "$data/facial.csv" $((52 * 1913))
+for n in $sizes; do
+  csv_bench "facial x$n .csv ($((1913 * n)) rows)" "$tmp/facial_x$n.csv" $((52 * 1913 * n))
+done
 if [ "$have_blender" = 1 ]; then
   bench "facial_30fps.blend" "$data/facial_30fps.blend"
   BENCH_ENV=MIEN_BLENDER_FULL_START=1 bench "facial_30fps.blend, full start" "$data/facial_30fps.blend"

@@ -2,10 +2,13 @@
 // Blender in the background) against requirement files, for pipelines (issue 5).
 //
 //   mien-check INPUT... --requirements FILE [--requirements FILE ...] [--object NAME]
-//              [--json REPORT] [--fps N] [--all]
+//              [--json REPORT] [--fps N] [--expressions DIR] [--all] [--allow-empty]
+//              [--no-slider-check]
 //
 // Exit status: 0 every input meets every requirement, 1 some input has violations, 2 bad input
-// (unreadable file, bad requirements, unknown object, Blender failed); always with a message.
+// (unreadable file, bad requirements, unknown object, Blender failed, an empty requirement set);
+// always with a message. Whatever the input, mien-check exits with one of these (no exception
+// leaves main), and everything it prints or writes is valid UTF-8 (check/utf8.hpp).
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #ifdef _WIN32
@@ -44,8 +47,11 @@
 #include <vector>
 
 #include "capi/handle.hpp"
+#include "check/checker.hpp"
 #include "check/livelinkface.hpp"
+#include "check/utf8.hpp"
 #include "core/error.hpp"
+#include "requirements/loader.hpp"
 #include "mien/mien.h"
 
 #ifdef _WIN32
@@ -59,6 +65,7 @@ extern char** environ;
 
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
+using mien::escape_invalid_utf8;
 
 namespace {
 
@@ -139,12 +146,8 @@ Take load_csv(const std::string& path, double fps) {
     }
     take.extra["rows"] = llf.rows;
     take.extra["untracked_rows"] = llf.untracked;
-    take.extra["merged_rows"] = llf.merged;
     if (llf.untracked > 0)
         take.notes.push_back(fmt::format("{} rows without tracking (BlendShapeCount 0) skipped", llf.untracked));
-    if (llf.merged > 0)
-        take.notes.push_back(fmt::format("{} rows fell on the previous row's frame at {} fps and were dropped",
-                                         llf.merged, fps));
     return take;
 }
 
@@ -568,13 +571,6 @@ void expect(mien_status status, const std::string& what) {
     if (status != MIEN_OK) throw InputError(fmt::format("{}: {}", what, mien_last_error()));
 }
 
-bool integral_times(const Take& take) {
-    for (const auto& ch : take.channels)
-        for (double t : ch.times)
-            if (t != std::floor(t)) return false;
-    return true;
-}
-
 // Freeing a take's model (a few hundred thousand small objects) costs about a third of a CSV
 // check; the model of the last input is left to the end of the process instead, except in
 // sanitizer builds, whose leak check would report it.
@@ -590,38 +586,81 @@ constexpr bool kFreeLastModel = false;
 constexpr bool kFreeLastModel = false;
 #endif
 
-json check_take(const Take& take, const std::vector<std::string>& requirement_files, size_t& keys, bool last) {
+// What every input is checked against, from the command line.
+struct CheckSettings {
+    std::vector<std::string> requirement_files;
+    std::optional<fs::path> expressions;  // the expression library (folder or file), if any
+    bool allow_empty = false;             // an empty requirement set is not an error
+    bool slider_check = true;             // report keys outside their slider range
+};
+
+// The default expression library: installed beside the tool (<prefix>/share/mien/expressions),
+// else, for a binary in its build tree, the source tree's expressions/.
+std::optional<fs::path> default_expressions() {
+    std::error_code ec;
+    const fs::path dir = executable_dir();
+    if (fs::is_directory(dir / ".." / "share" / "mien" / "expressions", ec))
+        return fs::weakly_canonical(dir / ".." / "share" / "mien" / "expressions", ec);
+#if defined(MIEN_BUILD_TOOLS_DIR) && defined(MIEN_SOURCE_EXPRESSIONS_DIR)
+    if (fs::equivalent(dir, MIEN_BUILD_TOOLS_DIR, ec) && fs::is_directory(MIEN_SOURCE_EXPRESSIONS_DIR, ec))
+        return fs::path(MIEN_SOURCE_EXPRESSIONS_DIR);
+#endif
+    return std::nullopt;
+}
+
+// The grid only has to tell neighbouring keys apart (checking uses their exact times): whole
+// frames when every key is on one, else finer than the closest two keys of a channel.
+double time_step_for(const Take& take) {
+    bool integral = true;
+    double closest = std::numeric_limits<double>::infinity();
+    for (const auto& ch : take.channels)
+        for (size_t i = 0; i < ch.times.size(); ++i) {
+            integral = integral && ch.times[i] == std::floor(ch.times[i]);
+            if (i > 0 && ch.times[i] > ch.times[i - 1]) closest = std::min(closest, ch.times[i] - ch.times[i - 1]);
+        }
+    return integral ? 1.0 : std::min(1e-3, closest / 4);
+}
+
+// Stretches without keys longer than `max_gap` frames (times: every key time of the take, sorted).
+std::vector<mien::TakeGap> find_gaps(std::vector<double> times, double max_gap) {
+    std::sort(times.begin(), times.end());
+    times.erase(std::unique(times.begin(), times.end()), times.end());
+    std::vector<mien::TakeGap> gaps;
+    for (size_t i = 1; i < times.size(); ++i)
+        if (times[i] - times[i - 1] > max_gap * (1 + 1e-9)) gaps.push_back({times[i - 1], times[i]});
+    return gaps;
+}
+
+// A Live Link Face take samples at 30 or 60 Hz: a stretch of 100 ms without a row is tracking
+// lost, not a dropped sample or two.
+constexpr double kDefaultTakeMaxGapSeconds = 0.1;
+
+json check_take(const Take& take, const CheckSettings& settings, size_t& keys, bool last) {
     mien_model_options options;
     mien_model_options_default(&options);
     options.fps = take.fps;
-    // Checking uses the keys' actual times; the grid only has to tell neighbouring keys apart.
-    options.time_step = integral_times(take) ? 1.0 : 1e-3;
+    options.time_step = time_step_for(take);
     mien_model* raw = nullptr;
     expect(mien_model_create(&options, &raw), "cannot create a model");
     ModelPtr model(raw);
     expect(mien_check_mode(model.get(), 1), "cannot enter checking mode");
     keys = 0;
     std::vector<mien_channel_id> ids;
-    // Channels first, while the model is empty (every C ABI call that changes a model snapshots
-    // it to roll a failure back), then the keys through the engine's C++ model: through
-    // mien_channel_set_cps each channel would copy the growing model. A failure here discards
-    // the model anyway.
+    // Channels and the expression library first, while the model is empty (every C ABI call
+    // that changes a model snapshots it to roll a failure back).
     for (const auto& ch : take.channels) {
         mien_channel_id id = 0;
         expect(mien_channel_add(model.get(), ch.name.c_str(), ch.value_min, ch.value_max, ch.neutral, &id),
                fmt::format("channel '{}'", ch.name));
         ids.push_back(id);
     }
+    if (settings.expressions)
+        expect(mien_expressions_load(model.get(), settings.expressions->string().c_str()),
+               fmt::format("cannot load the expression library {}", settings.expressions->string()));
     timings.mark("channels");
-    // Requirements before the keys, for the same reason: the keys then expand the templates.
-    for (const auto& file : requirement_files) {
-        mien_status status = mien_requirements_load_file(model.get(), file.c_str());
-        if (status != MIEN_OK) {
-            std::string message = mien_last_error();
-            if (message.find(file) == std::string::npos) message = fmt::format("{}: {}", file, message);
-            throw InputError(fmt::format("bad requirements: {}", message));
-        }
-    }
+    // Then the keys, through the engine's C++ model (through mien_channel_set_cps each channel
+    // would copy the growing model), and the requirements after them, so that local
+    // requirements find the keys they name. A failure discards the model anyway.
     for (size_t c = 0; c < take.channels.size(); ++c) {
         const auto& ch = take.channels[c];
         try {
@@ -631,7 +670,46 @@ json check_take(const Take& take, const std::vector<std::string>& requirement_fi
         }
         keys += ch.times.size();
     }
-    timings.mark("requirements loaded, keys set (templates expanded)");
+    for (const auto& file : settings.requirement_files) {
+        std::ifstream in(file, std::ios::binary);
+        std::ostringstream text;
+        text << in.rdbuf();
+        if (!in) throw InputError(fmt::format("cannot read requirements file {}", file));
+        try {
+            mien::load_requirements(model->model, *model->requirements, text.str(), file);
+        } catch (const mien::Error& e) {
+            std::string message = e.what();
+            if (message.find(file) == std::string::npos) message = fmt::format("{}: {}", file, message);
+            if (message.find("expression") != std::string::npos && !settings.expressions)
+                message += " (no expression library is loaded: pass --expressions DIR)";
+            throw InputError(fmt::format("bad requirements: {}", message));
+        }
+    }
+    timings.mark("keys set, requirements loaded (templates expanded)");
+    mien::CheckOptions check_options;
+    check_options.slider_range = settings.slider_check;
+    size_t requirements = 0;
+    for (const auto& text : model->requirements->texts) {
+        for (mien::RequirementId id : text.requirements) requirements += id >= 0;
+        requirements += text.rules.size();
+        if (text.max_gap && *text.max_gap < check_options.max_gap) {
+            check_options.max_gap = *text.max_gap;
+            check_options.gap_name = "max_gap";
+            check_options.gap_origin = text.origin;
+            check_options.gap_line = text.max_gap_line;
+        }
+    }
+    if (requirements == 0 && !settings.allow_empty)
+        throw InputError("the requirement set is empty: the requirement files define no requirement, so nothing "
+                         "would be checked (pass --allow-empty to accept that)");
+    // A take's rows are samples: a long stretch without them is tracking lost. A scene's keys
+    // are placed by an animator, so a .blend is only checked for gaps when a file asks.
+    if (take.kind == "csv" && !std::isfinite(check_options.max_gap)) check_options.max_gap = kDefaultTakeMaxGapSeconds * take.fps;
+    if (std::isfinite(check_options.max_gap)) {
+        std::vector<double> times;
+        for (const auto& ch : take.channels) times.insert(times.end(), ch.times.begin(), ch.times.end());
+        check_options.gaps = find_gaps(std::move(times), check_options.max_gap);
+    }
     // Between keys: Bezier segments evaluated exactly by the engine, the rest from Blender's samples.
     std::vector<mien_check_curve> curves;
     for (size_t c = 0; c < take.channels.size(); ++c) {
@@ -645,9 +723,9 @@ json check_take(const Take& take, const std::vector<std::string>& requirement_fi
     }
     expect(mien_check_curves(model.get(), curves.data(), static_cast<int32_t>(curves.size())),
            fmt::format("the curves between keys of {}", take.object.empty() ? "the take" : "object '" + take.object + "'"));
-    const char* report = nullptr;
-    expect(mien_check_json(model.get(), &report), "check failed");
-    json result = json::parse(report);
+    mien::CheckReport report = mien::check_model(model->model, model->check.get(), check_options);
+    json result = json::parse(mien::report_json(report, take.fps));
+    if (std::isfinite(check_options.max_gap)) result["max_gap"] = check_options.max_gap;
     timings.mark("checked");
     if (last && !kFreeLastModel) {
         (void)model.release();  // reclaimed when the process exits, right after the report
@@ -689,7 +767,13 @@ std::string join(const json& array, const char* sep, bool numbers) {
     return out;
 }
 
-std::string violation_line(const json& v) {
+std::string violation_line(const json& v, double fps) {
+    if (v["kind"] == "gap") {
+        const double length = v["measured"].get<double>();
+        return fmt::format("frame {}-{}  no keys for {} frames ({:.3g} s), more than {} frames ({:.3g} s)",
+                           num(v["frames"][0]), num(v["frames"][1]), num(v["measured"]), length / fps,
+                           num(v["allowed"][1]), v["allowed"][1].get<double>() / fps);
+    }
     std::string where = "frame " + join(v["frames"], "-", true);
     if (v["kind"] == "between_keys")
         where += fmt::format(" (between keys at {} and {})", v["between"][0].is_null() ? "-inf" : num(v["between"][0]),
@@ -703,23 +787,30 @@ std::string violation_line(const json& v) {
 void print_summary(const InputResult& r, bool all) {
     if (r.status == "error") {
         std::fflush(stdout);
-        fmt::print(stderr, "mien-check: {}: error: {}\n", r.path, r.error);
+        fmt::print(stderr, "mien-check: {}: error: {}\n", escape_invalid_utf8(r.path), escape_invalid_utf8(r.error));
         return;
     }
     const json& violations = r.check["violations"];
     std::string what = r.take.kind == "blend" ? fmt::format(" object {},", r.take.object) : std::string();
-    fmt::print("{}:{} {} channels, {} keys, {} constraints checked: {}\n", r.path, what, r.take.channels.size(), r.keys,
+    fmt::print("{}:{} {} channels, {} keys, {} constraints checked: {}\n", escape_invalid_utf8(r.path), what, r.take.channels.size(), r.keys,
                r.check["checked"].get<size_t>(),
                violations.empty() ? std::string("PASS")
                                   : fmt::format("{} violation{}", violations.size(), violations.size() == 1 ? "" : "s"));
-    for (const auto& note : r.take.notes) fmt::print("  note: {}\n", note);
+    for (const auto& note : r.take.notes) fmt::print("  note: {}\n", escape_invalid_utf8(note));
+    if (const size_t across = r.check.value("across_gaps", size_t{0}); across > 0)
+        fmt::print("  note: {} rate constraint{} across tracking gaps not evaluated (the keys on both sides of a gap are "
+                   "not motion)\n",
+                   across, across == 1 ? "" : "s");
     // One group per requirement (and kind of check), in name order.
     std::map<std::pair<std::string, std::string>, std::vector<const json*>> groups;
     for (const auto& v : violations) groups[{v["requirement"].get<std::string>(), v["kind"].get<std::string>()}].push_back(&v);
     for (const auto& [key, list] : groups) {
         const json& first = *list.front();
         std::map<std::string, size_t> per_channel;
-        for (const json* v : list) per_channel[join((*v)["channels"], ",", false)]++;
+        for (const json* v : list) {
+            std::string name = join((*v)["channels"], ",", false);
+            per_channel[name.empty() ? "the take" : name]++;  // gaps belong to no channel
+        }
         std::string channels;
         size_t shown = 0;
         for (const auto& [name, n] : per_channel) {
@@ -733,7 +824,7 @@ void print_summary(const InputResult& r, bool all) {
         const json* worst = list.front();
         for (const json* v : list)
             if (excess(*v) > excess(*worst)) worst = v;
-        std::string label = key.second == "between_keys" ? " between keys" : std::string();
+        std::string label = key.second == "between_keys" ? " between keys" : key.second == "gap" ? " (tracking gaps)" : std::string();
         std::string where = first["origin"].get<std::string>().empty()
                                 ? std::string()
                                 : fmt::format(", {}:{}", first["origin"].get<std::string>(), first["line"].get<int>());
@@ -741,11 +832,32 @@ void print_summary(const InputResult& r, bool all) {
                    first["scope"].get<std::string>(),
                    first["set"].get<std::string>().empty() ? std::string() : ", set " + first["set"].get<std::string>(),
                    where, list.size(), list.size() == 1 ? "" : "s", channels);
-        fmt::print("    worst: {}\n", violation_line(*worst));
+        fmt::print("    worst: {}\n", violation_line(*worst, r.take.fps));
         size_t limit = all ? list.size() : std::min<size_t>(list.size(), 5);
-        for (size_t i = 0; i < limit; ++i) fmt::print("    {}\n", violation_line(*list[i]));
+        for (size_t i = 0; i < limit; ++i) fmt::print("    {}\n", violation_line(*list[i], r.take.fps));
         if (limit < list.size()) fmt::print("    ... {} more (all of them with --all or in the --json report)\n", list.size() - limit);
     }
+}
+
+// `j` with every string (and key) made valid UTF-8; `escaped` counts the strings that were not.
+json utf8_safe(const json& j, size_t& escaped) {
+    auto safe = [&](const std::string& s) {
+        if (mien::is_valid_utf8(s)) return s;
+        ++escaped;
+        return mien::escape_invalid_utf8(s);
+    };
+    if (j.is_string()) return safe(j.get<std::string>());
+    if (j.is_array()) {
+        json out = json::array();
+        for (const auto& x : j) out.push_back(utf8_safe(x, escaped));
+        return out;
+    }
+    if (j.is_object()) {
+        json out = json::object();
+        for (const auto& [k, v] : j.items()) out[safe(k)] = utf8_safe(v, escaped);
+        return out;
+    }
+    return j;
 }
 
 json input_json(const InputResult& r) {
@@ -765,6 +877,11 @@ json input_json(const InputResult& r) {
     j["notes"] = r.take.notes;
     j["checked"] = r.check["checked"];
     j["samples"] = r.check["samples"];
+    j["across_gaps"] = r.check["across_gaps"];
+    if (r.check.contains("max_gap")) j["max_gap"] = r.check["max_gap"];
+    j["units"] = {{"frames", "frames at fps, counted as the input counts them (a take's first row is frame 1)"},
+                  {"speed", "per frame (measured_per_second and allowed_per_second give it per second)"},
+                  {"value", "the shape key's own units"}};
     j["violation_count"] = r.check["violations"].size();
     j["violations"] = r.check["violations"];
     return j;
@@ -802,15 +919,16 @@ static void use_huge_pages(char** argv) {
 }
 #endif
 
-int main(int argc, char** argv) {
-#ifdef __GLIBC__
-    use_huge_pages(argv);
-    // A take builds a few hundred thousand variables and constraints in growing vectors; keep
-    // freed memory in the heap instead of returning it to the kernel and faulting it back in.
-    mallopt(M_MMAP_THRESHOLD, 256 << 20);
-    mallopt(M_TRIM_THRESHOLD, 512 << 20);
-    mallopt(M_TOP_PAD, 64 << 20);
-#endif
+// Two paths name the same file (an output that would overwrite an input).
+static bool same_file(const std::string& a, const std::string& b) {
+    std::error_code ec;
+    if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
+    return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
+}
+
+// The command: everything but the process set-up of main (and what the CLI fuzz target calls).
+int mien_check_main(int argc, char** argv);
+int mien_check_main(int argc, char** argv) {
     CLI::App app{"mien-check: check facial shape-key animation (Live Link Face .csv takes, Blender .blend scenes) "
                  "against Mien requirement files.\nExit status: 0 all requirements hold, 1 violations, 2 bad input."};
     std::vector<std::string> inputs;
@@ -820,6 +938,9 @@ int main(int argc, char** argv) {
     std::optional<double> fps;
     bool all = false;
     int samples_per_frame = 4;
+    CheckSettings settings;
+    std::optional<std::string> expressions_option;
+    bool no_slider_check = false;
     app.add_option("INPUT", inputs, "takes and scenes to check: .csv (Live Link Face) or .blend")->required();
     app.add_option("--requirements,-r", requirement_files, "requirement file (TOML); repeat the option for more")
         ->required()
@@ -849,6 +970,13 @@ int main(int argc, char** argv) {
     app.add_option("--blender", blender_option,
                    "the Blender that reads .blend inputs: a path, or a name looked up on PATH (default: "
                    "$MIEN_BLENDER, else blender)");
+    app.add_option("--expressions", expressions_option,
+                   "the expression library (a folder of expression files, or one file) that expression-scope "
+                   "requirements refer to (default: the library installed with mien-check)");
+    app.add_flag("--allow-empty", settings.allow_empty,
+                 "accept requirement files that define no requirement (by default an empty set is an error)");
+    app.add_flag("--no-slider-check", no_slider_check,
+                 "do not report keys outside their slider range unless a requirement asks for it");
     app.add_flag("--all", all, "list every violation in the summary, not the first 5 per requirement");
     app.add_flag("--timings", timings.on, "print how long each phase took (stderr)");
     try {
@@ -885,10 +1013,34 @@ int main(int argc, char** argv) {
     for (const auto& file : requirement_files) {
         std::ifstream probe(file);
         if (!fs::is_regular_file(file) || !probe) {
-            fmt::print(stderr, "mien-check: error: cannot read requirements file {}: {}\n", file,
+            fmt::print(stderr, "mien-check: error: cannot read requirements file {}: {}\n", escape_invalid_utf8(file),
                        fs::exists(file) ? "not a readable file" : "no such file");
             return 2;
         }
+    }
+    settings.requirement_files = requirement_files;
+    settings.slider_check = !no_slider_check;
+    if (expressions_option) {
+        std::error_code ec;
+        if (!fs::exists(*expressions_option, ec)) {
+            fmt::print(stderr, "mien-check: error: --expressions {}: no such file or folder\n",
+                       escape_invalid_utf8(*expressions_option));
+            return 2;
+        }
+        settings.expressions = fs::path(*expressions_option);
+    } else {
+        settings.expressions = default_expressions();
+    }
+    // The report must not overwrite what is being checked.
+    if (!json_path.empty()) {
+        std::vector<std::string> read = inputs;
+        read.insert(read.end(), requirement_files.begin(), requirement_files.end());
+        for (const auto& file : read)
+            if (same_file(json_path, file)) {
+                fmt::print(stderr, "mien-check: error: --json {} is one of the files being read; choose another report path\n",
+                           escape_invalid_utf8(json_path));
+                return 2;
+            }
     }
 
     std::vector<InputResult> results(inputs.size());
@@ -927,11 +1079,14 @@ int main(int argc, char** argv) {
                 r.take = take_from_export(exports.at(r.path), fps);
                 timings.mark("read export of " + r.path);
             }
-            r.check = check_take(r.take, requirement_files, r.keys, last);
+            r.check = check_take(r.take, settings, r.keys, last);
             r.status = r.check["violations"].empty() ? "pass" : "violations";
         } catch (const InputError& e) {
             r.status = "error";
             r.error = e.what();
+        } catch (const std::bad_alloc&) {
+            r.status = "error";
+            r.error = "out of memory";
         } catch (const std::exception& e) {
             r.status = "error";
             r.error = fmt::format("internal error: {}", e.what());
@@ -965,6 +1120,11 @@ int main(int argc, char** argv) {
         report["inputs"] = json::array();
         for (const auto& r : results) report["inputs"].push_back(input_json(r));
         report["exit"] = exit_code;
+        size_t escaped = 0;
+        report = utf8_safe(report, escaped);
+        if (escaped > 0)
+            report["escaped"] = fmt::format("{} string{} held bytes that are not UTF-8; each such byte is written as \\xNN",
+                                            escaped, escaped == 1 ? "" : "s");
         std::ofstream out(json_path);
         out << report.dump(1) << '\n';
         out.close();
@@ -975,3 +1135,27 @@ int main(int argc, char** argv) {
     }
     return exit_code;
 }
+
+#ifndef MIEN_CHECK_NO_MAIN
+int main(int argc, char** argv) {
+#ifdef __GLIBC__
+    use_huge_pages(argv);
+    // A take builds a few hundred thousand variables and constraints in growing vectors; keep
+    // freed memory in the heap instead of returning it to the kernel and faulting it back in.
+    mallopt(M_MMAP_THRESHOLD, 256 << 20);
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
+    mallopt(M_TOP_PAD, 64 << 20);
+#endif
+    // Whatever goes wrong, the caller gets an exit status of the documented three and a message.
+    try {
+        return mien_check_main(argc, argv);
+    } catch (const std::bad_alloc&) {
+        std::fputs("mien-check: error: out of memory\n", stderr);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "mien-check: internal error: %s\n", escape_invalid_utf8(e.what()).c_str());
+    } catch (...) {
+        std::fputs("mien-check: internal error\n", stderr);
+    }
+    return 2;
+}
+#endif

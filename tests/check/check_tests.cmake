@@ -2,7 +2,7 @@
 # exist wherever the command is built. Python standard library only (no pytest on Debian's CI).
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 set(MIEN_CHECK_TEST_SCRIPT ${PROJECT_SOURCE_DIR}/tests/check/test_mien_check.py)
-foreach(group CsvTests BadInputTests BlendTests)
+foreach(group CsvTests RobustTests BadInputTests BlendTests)
   add_test(NAME check.mien_check.${group}
            COMMAND Python3::Interpreter ${MIEN_CHECK_TEST_SCRIPT} ${group})
   set_tests_properties(check.mien_check.${group} PROPERTIES

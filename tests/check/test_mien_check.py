@@ -24,12 +24,23 @@ BLENDER = os.environ.get("MIEN_BLENDER", "blender")
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 # What the example requirements find in the real captures (measured when they were written;
-# see the comments in livelinkface-take.toml).
-EXPECTED = {
+# see the comments in livelinkface-take.toml). The .blend forms have no gap records: a scene's
+# keys are checked for gaps only when a requirement file sets max_gap.
+EXPECTED_BLEND = {
     "facial": {"slider range": 9},
     "apfel": {"slider range": 52, "jaw range": 8, "jaw speed": 1, "smile timing": 1, "blink symmetry": 1,
               "smile symmetry": 2},
 }
+EXPECTED = {"facial": EXPECTED_BLEND["facial"], "apfel": dict(EXPECTED_BLEND["apfel"], **{"max gap": 7})}
+# apfel.csv's stretches without tracking longer than the default max_gap (100 ms), as the
+# frames (rounded) of the keys around them: 133 ms to 300 ms each.
+APFEL_GAPS = [[222, 226], [236, 241], [401, 405], [566, 573], [578, 587], [1228, 1232], [1442, 1451]]
+
+
+def rounded(frames):
+    """Frames of a .csv take's keys (their own, sub-frame times) as the .blend conversions place
+    them: at the nearest frame."""
+    return [round(f) for f in frames]
 
 
 def run(*args, env=None):
@@ -89,19 +100,22 @@ class CsvTests(Scratch):
         # apfel in detail: the records a reviewer would act on.
         rc, report, stdout, _ = self.report(os.path.join(DATA, "apfel.csv"))
         vs = [v for v in report["inputs"][0]["violations"] if v["requirement"] != "slider range"]
-        summary = [(v["requirement"], v["channels"], v["frames"], round(v["measured"], 4), v["allowed"]) for v in vs]
-        self.assertEqual(summary[0], ("jaw speed", ["JawOpen"], [399.0, 400.0], 0.437, [-0.4, 0.4]))
-        self.assertIn(("smile symmetry", ["MouthSmileLeft", "MouthSmileRight"], [411.0], 0.1219, [-0.12, 0.12]), summary)
-        self.assertIn(("blink symmetry", ["EyeBlinkLeft", "EyeBlinkRight"], [1465.0], 0.2294, [-0.2, 0.2]), summary)
-        self.assertIn(("smile timing", ["MouthSmileLeft"], [900.0, 901.0], -0.3275, [-0.3, 0.3]), summary)
-        jaw = [v["frames"][0] for v in vs if v["requirement"] == "jaw range"]
-        self.assertEqual(jaw, [887.0, 888.0, 889.0, 890.0, 891.0, 892.0, 893.0, 894.0])
+        vs = [v for v in vs if v["kind"] != "gap"]
+        summary = [(v["requirement"], v["channels"], rounded(v["frames"]), round(v["measured"], 4), v["allowed"])
+                   for v in vs]
+        self.assertEqual(summary[0], ("jaw speed", ["JawOpen"], [399, 400], 0.437, [-0.4, 0.4]))
+        self.assertEqual(vs[0]["frames"], [398.945, 399.945])  # the samples' own times
+        self.assertIn(("smile symmetry", ["MouthSmileLeft", "MouthSmileRight"], [411], 0.1219, [-0.12, 0.12]), summary)
+        self.assertIn(("blink symmetry", ["EyeBlinkLeft", "EyeBlinkRight"], [1465], 0.2294, [-0.2, 0.2]), summary)
+        self.assertIn(("smile timing", ["MouthSmileLeft"], [900, 901], -0.3275, [-0.3, 0.3]), summary)
+        jaw = [round(v["frames"][0]) for v in vs if v["requirement"] == "jaw range"]
+        self.assertEqual(jaw, [887, 888, 889, 890, 891, 892, 893, 894])
         for v in vs:
             self.assertEqual(v["set"], "livelinkface-take")
             self.assertTrue(v["origin"].endswith("livelinkface-take.toml"), v["origin"])
             self.assertGreater(v["line"], 0)
         self.assertIn("jaw speed [physical, channel, set livelinkface-take", stdout)
-        self.assertIn("frame 399-400  JawOpen  speed 0.436989/frame not in [-0.4, 0.4]/frame", stdout)
+        self.assertIn("frame 398.945-399.945  JawOpen  speed 0.436989/frame not in [-0.4, 0.4]/frame", stdout)
         self.assertIn("35 rows without tracking", stdout)
 
     def test_passing_excerpt_exits_0(self):
@@ -152,7 +166,7 @@ class CsvTests(Scratch):
         self.assertEqual(entry["fps"], 60)
         self.assertEqual(counts(entry["violations"]), EXPECTED["apfel"])
         jaw = [v for v in entry["violations"] if v["requirement"] == "jaw speed"][0]
-        self.assertEqual(jaw["frames"], [797.0, 799.0])
+        self.assertEqual(rounded(jaw["frames"]), [797, 799])
         self.assertAlmostEqual(jaw["measured"], 0.436989 / 2, places=5)
 
 
@@ -255,7 +269,7 @@ class BlendTests(Scratch):
             self.assertEqual(blend_entry["keys"], csv_entry["keys"])
             self.assertEqual(blend_entry["checked"], csv_entry["checked"])
             self.assertEqual(blend_entry["samples"], 0)  # LINEAR keys: nothing to check between them
-            self.assertEqual(counts(blend_entry["violations"]), EXPECTED[take])
+            self.assertEqual(counts(blend_entry["violations"]), EXPECTED_BLEND[take])
             # Record for record: frames, channels, CPs, measured values, intervals.
             self.assertEqual(blend_entry["violations"], csv_entry["violations"])
 
@@ -448,6 +462,215 @@ class BlendTests(Scratch):
         self.assertEqual(first, second)
         with open(self.path("a.json"), "rb") as a, open(self.path("b.json"), "rb") as b:
             self.assertEqual(a.read(), b.read())
+
+
+HEADER = "Timecode,BlendShapeCount,JawOpen,MouthSmileLeft\n"
+
+
+def rows(*samples, start=0):
+    """Live Link Face rows: (timecode frame at 60 fps, jaw, smile) or (frame, None) for a row
+    without tracking."""
+    out = []
+    for frame, *values in samples:
+        frame += start
+        tc = "00:00:%02d:%06.3f" % (frame // 60, frame % 60)
+        out.append(tc + (",0" if values[0] is None else ",61," + ",".join("%g" % v for v in values)) + "\n")
+    return "".join(out)
+
+
+class RobustTests(Scratch):
+    """Bad bytes, every scope, gaps, exact times, the smaller options: small takes made here and
+    the real captures; .csv only (no Blender)."""
+
+    def check(self, *args):
+        out = self.path("r.json")
+        if os.path.exists(out):
+            os.remove(out)
+        rc, stdout, stderr = run(*args, "--json", out)
+        self.assertIn(rc, (0, 1, 2), stdout + stderr)
+        report = None
+        if os.path.exists(out):
+            with open(out, "rb") as f:
+                data = f.read()
+            data.decode("utf-8")  # strict: raises on a byte that is not UTF-8
+            report = json.loads(data)
+        return rc, report, stdout, stderr
+
+    def reqs(self, text, name="r.toml"):
+        return self.write(name, text)
+
+    def test_bytes_that_are_not_utf8_are_escaped_and_named(self):
+        r = self.reqs('[[requirement]]\nname = "jaw"\nconstraint = "v in [0, 1]"\n')
+        good = HEADER + rows((0, 0.1, 0.2), (2, 0.2, 0.2))
+        cases = {
+            "value.csv": (HEADER + rows((0, 0.1, 0.2)) + "00:00:00:02.000,61,0.\xe9,0.2\n").encode("latin-1"),
+            "column.csv": ("Timecode,BlendShapeCount,Jaw\xe9Open\n" + rows((0, 0.1))).encode("latin-1"),
+            "utf16.csv": good.encode("utf-16"),
+            "utf16be.csv": good.encode("utf-16-be"),
+            "binary.csv": bytes(range(256)) * 4,
+        }
+        for name, data in cases.items():
+            with open(self.path(name), "wb") as f:
+                f.write(data)
+            rc, report, stdout, stderr = self.check(self.path(name), "-r", r)
+            self.assertEqual(rc, 2, name + stdout + stderr)
+            (entry,) = report["inputs"]
+            self.assertEqual(entry["status"], "error", name)
+            self.assertIn(name + ":", entry["error"])
+        _, report, _, _ = self.check(self.path("value.csv"), "-r", r)
+        self.assertIn("'0.\\xE9' is not a number", report["inputs"][0]["error"])
+        self.assertIn("escaped", report)
+        _, report, _, stderr = self.check(self.path("column.csv"), "-r", r)
+        self.assertIn("the name of column 3, 'Jaw\\xE9Open', is not UTF-8 (byte 4 is 0xE9", report["inputs"][0]["error"])
+        self.assertIn("Jaw\\xE9Open", stderr)
+        _, report, _, _ = self.check(self.path("utf16.csv"), "-r", r)
+        self.assertIn("UTF-16", report["inputs"][0]["error"])
+        _, report, _, _ = self.check(self.path("utf16be.csv"), "-r", r)
+        self.assertIn("a NUL byte at offset 0", report["inputs"][0]["error"])
+        # A valid take whose file name is Latin-1: checked, and named with the byte escaped.
+        latin = os.path.join(os.fsencode(self.tmp), b"take_\xe9.csv")
+        with open(latin, "wb") as f:
+            f.write(good.encode())
+        rc, report, stdout, _ = self.check(os.fsdecode(latin), "-r", r)
+        self.assertEqual(rc, 0, stdout)
+        self.assertTrue(report["inputs"][0]["input"].endswith("take_\\xE9.csv"), report["inputs"][0]["input"])
+        self.assertEqual(report["escaped"], "1 string held bytes that are not UTF-8; each such byte is written as \\xNN")
+        self.assertIn("take_\\xE9.csv: 2 channels", stdout)
+
+    def test_local_requirements_name_the_keys_of_the_take(self):
+        take = self.write("t.csv", HEADER + rows((0, 0.1, 0.2), (2, 0.5, 0.2), (4, 0.3, 0.9)))
+        r = self.reqs('[[requirement]]\nname = "hold"\nscope = "local"\n'
+                      'cps = { A = "JawOpen@2", B = "MouthSmileLeft@3" }\nconstraint = "B.v - A.v in [0, 0.2]"\n')
+        rc, report, stdout, stderr = self.check(take, "-r", r)
+        self.assertEqual(rc, 1, stdout + stderr)
+        (v,) = report["inputs"][0]["violations"]
+        self.assertEqual((v["requirement"], v["scope"], v["frames"]), ("hold", "local", [2.0, 3.0]))
+        self.assertAlmostEqual(v["measured"], 0.4, places=6)
+        # A CP that is not there is bad requirements, naming it.
+        missing = self.reqs('[[requirement]]\nname = "x"\nscope = "local"\ncps = { A = "JawOpen@9" }\n'
+                            'constraint = "A.v <= 1"\n', "missing.toml")
+        rc, report, _, stderr = self.check(take, "-r", missing)
+        self.assertEqual(rc, 2)
+        self.assertIn("JawOpen", report["inputs"][0]["error"])
+
+    def test_expression_requirements_with_the_library(self):
+        facial = os.path.join(DATA, "facial.csv")
+        repertoire = os.path.join(SOURCE, "examples", "requirements", "repertoire.toml")
+        # The library beside the tool (the source tree's, for a build) is the default.
+        rc, report, stdout, stderr = self.check(facial, "-r", repertoire)
+        self.assertIn(rc, (0, 1), stdout + stderr)
+        self.assertGreater(report["inputs"][0]["checked"], 0)
+        rc2, report2, _, _ = self.check(facial, "-r", repertoire, "--expressions", os.path.join(SOURCE, "expressions"))
+        self.assertEqual((rc2, report2["inputs"][0]["violations"]), (rc, report["inputs"][0]["violations"]))
+        # A library without the expression the requirements name: bad requirements, said so.
+        lib = os.path.join(self.tmp, "lib")
+        os.mkdir(lib)
+        shutil.copy(os.path.join(SOURCE, "expressions", "smile.toml"), lib)
+        rc, report, _, stderr = self.check(facial, "-r", repertoire, "--expressions", lib)
+        self.assertEqual(rc, 2)
+        self.assertIn("blink", report["inputs"][0]["error"])
+        rc, _, _, stderr = self.check(facial, "-r", repertoire, "--expressions", self.path("none"))
+        self.assertEqual(rc, 2)
+        self.assertIn("--expressions " + self.path("none") + ": no such file or folder", stderr)
+
+    def test_no_sample_is_lost_at_any_frame_rate(self):
+        apfel = os.path.join(DATA, "apfel.csv")
+        for fps in ("24", "25", "30", "60"):
+            rc, report, _, _ = self.check(apfel, "-r", REQS, "--fps", fps)
+            entry = report["inputs"][0]
+            self.assertEqual(entry["keys"], 52 * 1891, fps)  # every tracked row is a key
+            self.assertEqual(entry["rows"], 1926)
+            # The out-of-range values are the same keys at every rate: 52 above the slider.
+            self.assertEqual(len([v for v in entry["violations"] if v["requirement"] == "slider range"]), 52, fps)
+        # Timecode drift: a row half a frame off keeps its own time.
+        take = self.write("drift.csv", HEADER + rows((0, 0.1, 0.1), (2, 0.1, 0.1), (3.1, 0.2, 0.1), (6, 0.1, 0.1)))
+        r = self.reqs('[[requirement]]\nname = "jaw"\nscope = "channel"\nchannel = "JawOpen"\n'
+                      'constraint = "v <= 0.15"\n')
+        rc, report, stdout, _ = self.check(take, "-r", r)
+        self.assertEqual(rc, 1, stdout)
+        self.assertEqual(report["inputs"][0]["keys"], 8)
+        self.assertEqual([v["frames"] for v in report["inputs"][0]["violations"]], [[2.55]])
+
+    def test_tracking_gaps_are_findings(self):
+        # 30 Hz samples, tracking lost for 1 s (30 rows) while the jaw opens: a gap, not a speed.
+        before = [(2 * i, 0.1, 0.1) for i in range(5)]
+        lost = [(10 + 2 * i, None) for i in range(30)]
+        after = [(70 + 2 * i, 0.9, 0.1) for i in range(5)]
+        take = self.write("gap.csv", HEADER + rows(*before, *lost, *after))
+        speed = ('[[requirement]]\nname = "jaw speed"\nscope = "channel"\nchannel = "JawOpen"\n'
+                 'constraint = "(v1 - v0) / (t1 - t0) in [-0.5/s, 0.5/s]"\n')
+        rc, report, stdout, stderr = self.check(take, "-r", self.reqs(speed))
+        self.assertEqual(rc, 1, stdout + stderr)
+        entry = report["inputs"][0]
+        (gap,) = entry["violations"]
+        self.assertEqual((gap["kind"], gap["requirement"], gap["frames"]), ("gap", "max gap", [5.0, 36.0]))
+        self.assertEqual(gap["measured"], 31.0)
+        self.assertAlmostEqual(gap["measured_seconds"], 31 / 30)
+        self.assertEqual(gap["allowed"], [0.0, 3.0])  # 100 ms at 30 fps
+        self.assertEqual(entry["across_gaps"], 1)
+        self.assertIn("frame 5-36  no keys for 31 frames (1.03 s), more than 3 frames (0.1 s)", stdout)
+        self.assertIn("1 rate constraint across tracking gaps not evaluated", stdout)
+        # The requirement file sets the threshold: a 2 s gap is allowed, and the jump is a speed again.
+        rc, report, _, _ = self.check(take, "-r", self.reqs('max_gap = "2s"\n' + speed, "g.toml"))
+        self.assertEqual(rc, 1)
+        (v,) = report["inputs"][0]["violations"]
+        self.assertEqual((v["requirement"], v["frames"]), ("jaw speed", [5.0, 36.0]))
+        self.assertEqual(report["inputs"][0]["max_gap"], 60.0)
+        # The real capture with lost tracking.
+        rc, report, stdout, _ = self.check(os.path.join(DATA, "apfel.csv"), "-r", REQS)
+        gaps = [v for v in report["inputs"][0]["violations"] if v["kind"] == "gap"]
+        self.assertEqual([rounded(g["frames"]) for g in gaps], APFEL_GAPS)
+        self.assertIn("max gap (tracking gaps) [physical, general]: 7 violations in the take (7)", stdout)
+
+    def test_empty_requirement_set_is_an_error_unless_allowed(self):
+        empty = self.reqs('set = "nothing"\n')
+        take = os.path.join(DATA, "facial.csv")
+        rc, report, stdout, stderr = self.check(take, "-r", empty)
+        self.assertEqual(rc, 2, stdout)
+        self.assertIn("the requirement set is empty", stderr)
+        rc, report, stdout, _ = self.check(take, "-r", empty, "--allow-empty", "--no-slider-check")
+        self.assertEqual(rc, 0, stdout)
+        self.assertEqual(report["inputs"][0]["checked"], 0)
+
+    def test_outputs_that_are_inputs_are_refused(self):
+        take = self.write("t.csv", HEADER + rows((0, 0.1, 0.2), (2, 0.2, 0.2)))
+        r = self.reqs('[[requirement]]\nname = "jaw"\nconstraint = "v in [0, 1]"\n')
+        for target in (take, r, os.path.join(self.tmp, ".", "t.csv")):
+            with open(take, "rb") as f:
+                before = f.read()
+            rc, stdout, stderr = run(take, "-r", r, "--json", target)
+            self.assertEqual(rc, 2)
+            self.assertIn("is one of the files being read", stderr)
+            with open(take, "rb") as f:
+                self.assertEqual(f.read(), before)
+
+    def test_no_slider_check(self):
+        facial = os.path.join(DATA, "facial.csv")
+        rc, report, _, _ = self.check(facial, "-r", REQS, "--no-slider-check")
+        self.assertEqual(rc, 0)
+        self.assertEqual(report["inputs"][0]["violations"], [])
+        # Beside a value range on the same keys, a key is reported once (by the requirement).
+        r = self.reqs('[[requirement]]\nname = "range"\nconstraint = "v in [0, 1]"\n')
+        rc, report, _, _ = self.check(facial, "-r", r)
+        self.assertEqual(counts(report["inputs"][0]["violations"]), {"range": 9})
+
+    def test_undefined_constants_are_parse_errors(self):
+        take = self.write("t.csv", HEADER + rows((0, 0.1, 0.2), (2, 0.2, 0.2)))
+        for constraint, column in (("v / 0 <= 1", 19), ("(v1 - v0) / (t1 - t1) in [-1, 1]", 31)):
+            r = self.reqs('[[requirement]]\nname = "x"\nconstraint = "%s"\n' % constraint)
+            rc, _, stderr = run(take, "-r", r)
+            self.assertEqual(rc, 2)
+            self.assertIn("r.toml:3:%d: division by zero" % column, stderr)
+
+    def test_json_carries_units(self):
+        rc, report, _, _ = self.check(os.path.join(DATA, "apfel.csv"), "-r", REQS)
+        entry = report["inputs"][0]
+        self.assertIn("speed", entry["units"])
+        jaw = [v for v in entry["violations"] if v["requirement"] == "jaw speed"][0]
+        self.assertEqual(jaw["unit"], "per frame")
+        self.assertAlmostEqual(jaw["measured_per_second"], jaw["measured"] * 30)
+        self.assertEqual(jaw["allowed_per_second"], [-12.0, 12.0])
+
 
 class BpyBlendTests(BlendTests):
     """BlendTests with a bpy build's launcher as $MIEN_BLENDER (check_tests.cmake), leaving out

@@ -11,6 +11,7 @@ const char* to_string(ViolationKind kind) {
         case ViolationKind::Constraint: return "constraint";
         case ViolationKind::SliderRange: return "slider_range";
         case ViolationKind::BetweenKeys: return "between_keys";
+        case ViolationKind::Gap: return "gap";
     }
     return "constraint";
 }
@@ -83,7 +84,25 @@ void fill_slider(const Channel& ch, Violation& v) {
     v.allowed = {ch.value_min, ch.value_max};
 }
 
-void check_constraints(const Model& model, CheckReport& report) {
+// A constraint over values and times of CPs on both sides of a gap measures a rate across it.
+bool rate_across_gap(const Model& model, const Constraint& c, const std::vector<TakeGap>& gaps) {
+    if (gaps.empty()) return false;
+    bool has_time = false, has_value = false;
+    double first = kInf, last = -kInf;
+    for (int i = 0; i < c.arity; ++i) {
+        const Variable& var = model.var(c.vars[i]);
+        (var.kind == VarKind::Time ? has_time : has_value) = true;
+        const double t = model.cp_time(var.cp);
+        first = std::min(first, t);
+        last = std::max(last, t);
+    }
+    if (!has_time || !has_value) return false;
+    // Gaps are in time order: the first one ending after `first` is the only candidate.
+    auto it = std::lower_bound(gaps.begin(), gaps.end(), first, [](const TakeGap& g, double t) { return g.to <= t; });
+    return it != gaps.end() && it->from >= first && it->to <= last;
+}
+
+void check_constraints(const Model& model, const CheckOptions& options, CheckReport& report) {
     for (size_t r = 0; r < model.requirement_slots(); ++r) {
         auto id = static_cast<RequirementId>(r);
         if (!model.requirement_alive(id)) continue;
@@ -94,6 +113,10 @@ void check_constraints(const Model& model, CheckReport& report) {
             if (!c.alive) continue;
             double x[4] = {0, 0, 0, 0};
             for (int i = 0; i < c.arity; ++i) x[i] = model.var(c.vars[i]).exact;
+            if (rate_across_gap(model, c, options.gaps)) {
+                ++report.across_gaps;
+                continue;
+            }
             ++report.checked;
             if (c.satisfied(x, kTolerance)) continue;
             Violation v;
@@ -119,13 +142,19 @@ void check_constraints(const Model& model, CheckReport& report) {
     }
 }
 
+// Keys outside the slider range, except those a value-range requirement already reports.
 void check_slider(const Model& model, CheckReport& report) {
+    std::vector<CpId> reported;
+    for (const Violation& v : report.violations)
+        if (v.kind == ViolationKind::Constraint && v.measure == "value" && v.cps.size() == 1) reported.push_back(v.cps[0]);
+    std::sort(reported.begin(), reported.end());
     for (ChannelId c = 0; c < model.channel_count(); ++c) {
         const Channel& ch = model.channel(c);
         for (CpId cp : ch.cps) {
             ++report.keys;
             double value = model.cp_value(cp);
             if (value >= ch.value_min && value <= ch.value_max) continue;
+            if (std::binary_search(reported.begin(), reported.end(), cp)) continue;
             Violation v;
             v.kind = ViolationKind::SliderRange;
             fill_slider(ch, v);
@@ -250,11 +279,30 @@ nlohmann::ordered_json number_or_null(double x) {
 
 }  // namespace
 
-CheckReport check_model(const Model& model, const CheckState* state) {
+void check_gaps(const CheckOptions& options, CheckReport& report) {
+    for (const TakeGap& g : options.gaps) {
+        Violation v;
+        v.kind = ViolationKind::Gap;
+        v.name = options.gap_name;
+        v.source = to_string(Source::Physical);
+        v.scope = to_string(Scope::General);
+        v.constraint = "max_gap";
+        v.measure = "time difference";
+        v.origin = options.gap_origin;
+        v.line = options.gap_line;
+        v.frames = {g.from, g.to};
+        v.measured = g.to - g.from;
+        v.allowed = {0, options.max_gap};
+        report.violations.push_back(std::move(v));
+    }
+}
+
+CheckReport check_model(const Model& model, const CheckState* state, const CheckOptions& options) {
     CheckReport report;
-    check_constraints(model, report);
-    check_slider(model, report);
+    check_constraints(model, options, report);
+    if (options.slider_range) check_slider(model, report);
     if (state) check_samples(model, *state, report);
+    check_gaps(options, report);
     // By frame, then requirement, then channel; the remaining keys only make the order
     // independent of constraint ids (which depend on the editing history).
     std::stable_sort(report.violations.begin(), report.violations.end(), [](const Violation& a, const Violation& b) {
@@ -271,7 +319,14 @@ CheckReport check_model(const Model& model, const CheckState* state) {
     return report;
 }
 
-std::string report_json(const CheckReport& report) {
+// The unit of a measure: times in frames, speeds per frame, values in the shape key's own units.
+const char* unit_of(const std::string& measure) {
+    if (measure == "time" || measure == "time difference") return "frames";
+    if (measure == "speed") return "per frame";
+    return "";
+}
+
+std::string report_json(const CheckReport& report, double fps) {
     using json = nlohmann::ordered_json;
     json violations = json::array();
     for (const Violation& v : report.violations) {
@@ -288,6 +343,14 @@ std::string report_json(const CheckReport& report) {
         rec["cps"] = v.cps;
         rec["measured"] = number_or_null(v.measured);
         rec["allowed"] = json::array({number_or_null(v.allowed.lo), number_or_null(v.allowed.hi)});
+        rec["unit"] = unit_of(v.measure);
+        if (fps > 0 && v.measure == "speed") {
+            rec["measured_per_second"] = number_or_null(v.measured * fps);
+            rec["allowed_per_second"] = json::array({number_or_null(v.allowed.lo * fps), number_or_null(v.allowed.hi * fps)});
+        } else if (fps > 0 && unit_of(v.measure) == std::string("frames")) {
+            rec["measured_seconds"] = number_or_null(v.measured / fps);
+            rec["allowed_seconds"] = json::array({number_or_null(v.allowed.lo / fps), number_or_null(v.allowed.hi / fps)});
+        }
         if (v.kind == ViolationKind::BetweenKeys)
             rec["between"] = json::array({number_or_null(v.between.lo), number_or_null(v.between.hi)});
         rec["origin"] = v.origin;
@@ -299,6 +362,7 @@ std::string report_json(const CheckReport& report) {
     out["checked"] = report.checked;
     out["keys"] = report.keys;
     out["samples"] = report.samples;
+    out["across_gaps"] = report.across_gaps;
     return out.dump();
 }
 

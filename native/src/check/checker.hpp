@@ -21,12 +21,15 @@ enum class ViolationKind : uint8_t {
     Constraint,   // a posed constraint is violated at the keys
     SliderRange,  // a key lies outside its channel's [value_min, value_max]
     BetweenKeys,  // a sampled curve value between two keys leaves a value range
+    Gap,          // no key for longer than the take's largest allowed gap (tracking lost)
 };
 const char* to_string(ViolationKind kind);
 
 // The name under which slider-range records are reported (source physical: the paper counts
 // "limitations of the rendering to be used" as physical limitations).
 inline constexpr const char* kSliderRangeName = "slider range";
+// The name under which gap records are reported when no requirement file sets max_gap.
+inline constexpr const char* kMaxGapName = "max gap";
 
 struct Violation {
     ViolationKind kind = ViolationKind::Constraint;
@@ -44,22 +47,42 @@ struct Violation {
     Interval between = Interval::empty_set();  // between-keys: the two key times around the peak
 };
 
+// A stretch of a take without keys longer than allowed: the frames of the keys on both sides.
+struct TakeGap {
+    double from = 0, to = 0;
+};
+
+struct CheckOptions {
+    bool slider_range = true;  // report keys outside their channel's slider range
+    // Where the take has no keys (tracking lost): each one is reported (allowed: up to
+    // max_gap frames), and constraints that measure a rate (values over times, such as
+    // speeds) are not evaluated across it: the keys on its two sides are not motion.
+    std::vector<TakeGap> gaps;
+    double max_gap = kInf;           // frames
+    std::string gap_name = kMaxGapName;
+    std::string gap_origin;          // the requirement file that set max_gap, if one did
+    int gap_line = 0;
+};
+
 struct CheckReport {
     std::vector<Violation> violations;  // sorted by frame, then requirement, then channel (stable)
     size_t checked = 0;                 // constraints evaluated at keys
     size_t keys = 0;                    // keys checked against slider ranges
     size_t samples = 0;                 // between-key samples checked
+    size_t across_gaps = 0;             // rate constraints not evaluated because they span a gap
 };
 
 // Check the model's current animation. `state` may be null (no between-key samples).
-CheckReport check_model(const Model& model, const CheckState* state);
+CheckReport check_model(const Model& model, const CheckState* state, const CheckOptions& options = {});
 
 // What a constraint's function measures, from its kind and the kinds of its variables:
 // "value", "time", "value difference", "time difference", "value ratio", "speed" (value change
 // per frame), "duration ratio", "expression".
 std::string measure_of(const Model& model, const Constraint& c);
 
-// The report as the JSON documented at mien_check_json.
-std::string report_json(const CheckReport& report);
+// The report as the JSON documented at mien_check_json; each record also names the unit of
+// its measured value and bounds ("frames", "per frame", "" for values), and speeds carry
+// their values per second (at `fps`) as well.
+std::string report_json(const CheckReport& report, double fps = 0);
 
 }  // namespace mien

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <sstream>
 #include <unordered_set>
 
+#include "check/utf8.hpp"
 #include "core/error.hpp"
 
 namespace mien {
@@ -94,6 +96,14 @@ bool livelinkface_is_rotation_column(std::string_view name) {
 LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& origin, double fps) {
     if (!(fps > 0) || !std::isfinite(fps)) fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("{}: fps must be a positive number", origin));
     if (text.size() >= 3 && std::memcmp(text.data(), "\xEF\xBB\xBF", 3) == 0) text.remove_prefix(3);
+    if (text.size() >= 2 && (std::memcmp(text.data(), "\xFF\xFE", 2) == 0 || std::memcmp(text.data(), "\xFE\xFF", 2) == 0))
+        parse_error(origin, 1, "the file is UTF-16 text (it starts with a UTF-16 byte-order mark); Live Link Face "
+                               "takes are UTF-8: save it as UTF-8");
+    if (size_t nul = text.find('\0'); nul != std::string_view::npos) {
+        const size_t line = 1 + static_cast<size_t>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(nul), '\n'));
+        parse_error(origin, line, fmt::format("a NUL byte at offset {}: not a text file (or UTF-16 text without a "
+                                              "byte-order mark); Live Link Face takes are UTF-8 text", nul));
+    }
 
     LiveLinkTake take;
     take.origin = origin;
@@ -126,6 +136,11 @@ LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& or
     for (size_t i = 2; i < columns; ++i) {
         std::string_view name = trim(fields[i]);
         if (name.empty()) parse_error(origin, 1, fmt::format("column {} has no name", i + 1));
+        if (size_t bad = first_invalid_utf8(name); bad != std::string_view::npos)
+            parse_error(origin, 1, fmt::format("the name of column {}, '{}', is not UTF-8 (byte {} is 0x{:02X}; bytes that "
+                                               "are not UTF-8 are shown as \\xNN)",
+                                               i + 1, escape_invalid_utf8(name), bad + 1,
+                                               static_cast<unsigned char>(name[bad])));
         if (!seen.insert(name).second) parse_error(origin, 1, fmt::format("column '{}' appears twice", name));
         if (livelinkface_is_rotation_column(name)) continue;
         blend_columns.push_back(i);
@@ -135,7 +150,6 @@ LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& or
     take.values.resize(take.channels.size());
 
     double t0 = 0, previous_t = 0;
-    double last_frame = 0;
     bool have_first = false;
     std::string previous_tc;
     std::vector<double> row(take.channels.size());
@@ -167,7 +181,9 @@ LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& or
                             fmt::format("timecode {} is not later than the previous tracked row's {}", trim(fields[0]),
                                         previous_tc));
         }
-        double frame = have_first ? 1.0 + std::round((t - t0) * fps) : 1.0;
+        // The sample's own time, in frames: nothing is rounded onto a frame, so no sample is lost
+        // at any frame rate (the micro-frame rounding only removes the noise of the arithmetic).
+        double frame = have_first ? 1.0 + std::round((t - t0) * fps * 1e6) / 1e6 : 1.0;
         for (size_t k = 0; k < blend_columns.size(); ++k) {
             double v = 0;
             std::string_view field = fields[blend_columns[k]];
@@ -187,12 +203,7 @@ LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& or
         if (!have_first) {
             have_first = true;
             t0 = t;
-        } else if (frame <= last_frame) {
-            // The output frame rate is below the capture rate: keep the first row of each frame.
-            ++take.merged;
-            continue;
         }
-        last_frame = frame;
         take.frames.push_back(frame);
         take.lines.push_back(line_no);
         for (size_t k = 0; k < blend_columns.size(); ++k) take.values[k].push_back(row[k]);

@@ -3,7 +3,8 @@
 // Header: Timecode,BlendShapeCount,EyeBlinkLeft,...,TongueOut,HeadYaw,...,RightEyeRoll.
 // The timecode is HH:MM:SS:FF.fff counted at 60 fps (a sample every 2 timecode frames: 30 Hz).
 // Rows where tracking was lost have BlendShapeCount 0 and are skipped. A row's frame is
-// 1 + round((t - t0) * fps) with t0 the first tracked row's time, as in the .blend conversions.
+// 1 + (t - t0) * fps with t0 the first tracked row's time, not rounded: every tracked row is a
+// key at its own (possibly sub-frame) time, whatever the frame rate.
 // Only blendshape columns become channels (domain [0, 1], neutral 0); the head and eye
 // rotations are not shape keys and are left out. Values are stored as 32-bit floats, which is
 // what ARKit measures and what Blender keeps, so a take read from CSV and the same take read
@@ -24,14 +25,15 @@ struct LiveLinkTake {
     std::vector<std::vector<double>> values;  // [channel][row]
     size_t rows = 0;          // data rows in the file
     size_t untracked = 0;     // rows skipped because tracking was lost
-    size_t merged = 0;        // tracked rows dropped because they fell on the previous row's frame
     std::vector<size_t> lines;  // file line of each kept row (1 = header)
 };
 
 inline constexpr double kLiveLinkTimecodeFps = 60.0;
 
 // Throws mien::Error: MIEN_ERROR_IO if the file cannot be read, MIEN_ERROR_PARSE with
-// "file:line: what is wrong" if it is not a Live Link Face take.
+// "file:line: what is wrong" if it is not a Live Link Face take (UTF-16 or binary files, column
+// names that are not UTF-8 included). Messages may quote bytes of the file that are not UTF-8;
+// escape them (check/utf8.hpp) before they reach a report.
 LiveLinkTake read_livelinkface_csv(const std::string& path, double fps = 30.0);
 LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& origin, double fps = 30.0);
 

@@ -1,6 +1,7 @@
 #include "requirements/constraint_text.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <charconv>
 #include <limits>
@@ -446,6 +447,78 @@ struct Compiler {
         return kFree;
     }
 
+    // Nodes that are linear in the variables (after units): constant + sum coeff[slot] * slot.
+    // A divisor that is identically 0 (`v / 0`, `t1 - t1`, `2 * (v - v)`) makes the constraint
+    // undefined for every animation, which is an error in the text, not a finding.
+    struct Linear {
+        bool linear = false;
+        double constant = 0;
+        std::array<double, 4> coeff{};
+        bool zero() const {
+            return linear && constant == 0 && std::all_of(coeff.begin(), coeff.end(), [](double x) { return x == 0; });
+        }
+        bool is_constant() const {
+            return linear && std::all_of(coeff.begin(), coeff.end(), [](double x) { return x == 0; });
+        }
+    };
+    std::vector<Linear> linear;
+
+    void check_defined(int32_t i) {
+        const TextNode& n = c.nodes[i];
+        Linear out;
+        auto arg = [&](int32_t j) -> const Linear& { return linear[static_cast<size_t>(j)]; };
+        switch (n.kind) {
+            case TextNode::Number:
+                out.linear = true;
+                out.constant = n.q.in_frames(ctx.fps);
+                break;
+            case TextNode::Var:
+                out.linear = true;
+                out.coeff[static_cast<size_t>(slot_of(i))] = 1;
+                break;
+            case TextNode::Neg:
+                out = arg(n.a);
+                out.constant = -out.constant;
+                for (double& x : out.coeff) x = -x;
+                break;
+            case TextNode::Add:
+            case TextNode::Sub: {
+                const Linear &a = arg(n.a), &b = arg(n.b);
+                if (!a.linear || !b.linear) break;
+                const double sign = n.kind == TextNode::Add ? 1 : -1;
+                out.linear = true;
+                out.constant = a.constant + sign * b.constant;
+                for (size_t k = 0; k < 4; ++k) out.coeff[k] = a.coeff[k] + sign * b.coeff[k];
+                break;
+            }
+            case TextNode::Mul: {
+                const Linear &a = arg(n.a), &b = arg(n.b);
+                const Linear* scaled = a.is_constant() ? &b : b.is_constant() ? &a : nullptr;
+                if (!scaled || !scaled->linear) break;
+                const double f = a.is_constant() ? a.constant : b.constant;
+                out = *scaled;
+                out.constant *= f;
+                for (double& x : out.coeff) x *= f;
+                break;
+            }
+            case TextNode::Div: {
+                const Linear &a = arg(n.a), &b = arg(n.b);
+                if (b.zero())
+                    throw ParseFailure{c.nodes[n.b].offset,
+                                       "division by zero: this divisor is 0 whatever the keys, so the constraint is "
+                                       "undefined everywhere"};
+                if (!a.linear || !b.is_constant()) break;
+                out = a;
+                out.constant /= b.constant;
+                for (double& x : out.coeff) x /= b.constant;
+                break;
+            }
+        }
+        if (out.is_constant() && !std::isfinite(out.constant))
+            throw ParseFailure{n.offset, "this constant is not a finite number (it overflows)"};
+        linear[static_cast<size_t>(i)] = out;
+    }
+
     bool is_var(int32_t i) const { return c.nodes[i].kind == TextNode::Var; }
     int slot_of(int32_t i) const { return occurrence_slot[c.nodes[i].var]; }
 
@@ -482,7 +555,7 @@ struct Compiler {
 }  // namespace
 
 bool compile_constraint(const ConstraintText& c, const CompileContext& ctx, ConstraintPattern& out, TextError& error) {
-    Compiler k{c, ctx, {}, {}, {}, {}};
+    Compiler k{c, ctx, {}, {}, {}, {}, {}};
     try {
         // Variables to tuple positions and slots.
         std::map<std::pair<int, int>, int> slot_index;
@@ -505,6 +578,8 @@ bool compile_constraint(const ConstraintText& c, const CompileContext& ctx, Cons
         if (c.nodes.empty()) throw ParseFailure{0, "empty constraint"};
         k.dims.resize(c.nodes.size());
         for (size_t i = 0; i < c.nodes.size(); ++i) k.dims[i] = k.dim_of(static_cast<int32_t>(i));
+        k.linear.resize(c.nodes.size());
+        for (size_t i = 0; i < c.nodes.size(); ++i) k.check_defined(static_cast<int32_t>(i));
         int32_t root = static_cast<int32_t>(c.nodes.size()) - 1;
         int dim = k.dims[root];
         if (dim == kFree) dim = 0;

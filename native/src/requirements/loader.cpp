@@ -530,7 +530,7 @@ void load_requirements(Model& model, RequirementsState& state, const std::string
                        const std::vector<LocalBinding>* locals) {
     Reader r{origin};
     toml::table doc = r.parse(text);
-    r.check_keys(doc, {"set", "source", "description", "requirement"}, "a requirement file");
+    r.check_keys(doc, {"set", "source", "description", "max_gap", "requirement"}, "a requirement file");
     std::string file_set = "default";
     if (auto s = r.opt_string(doc, "set")) file_set = *s;
     if (file_set.empty()) r.fail(*doc.get("set"), "the set name must not be empty");
@@ -544,6 +544,12 @@ void load_requirements(Model& model, RequirementsState& state, const std::string
     LoadedText loaded;
     loaded.origin = origin;
     loaded.text = text;
+    if (const toml::node* n = doc.get("max_gap")) {
+        const double frames = r.time(*n, "max_gap").in_frames(model.options().fps);
+        if (!(frames > 0)) r.fail(*n, "'max_gap' must be a positive time, such as \"100ms\"");
+        loaded.max_gap = frames;
+        loaded.max_gap_line = pos_of(*n).line;
+    }
     if (reqs) {
         const toml::array& a = *reqs->as_array();
         if (a.size() > kMaxRequirements) r.fail(*reqs, "too many requirements in one file");

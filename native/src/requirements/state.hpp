@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,9 @@ struct LoadedText {
     // Per local requirement of the text, in file order: the CPs it was bound to (in the order
     // of its 'cps' names); empty if it was not bound (its CPs were gone when restoring).
     std::vector<std::vector<CpId>> local_cps;
+    // The file's `max_gap` (frames): the longest stretch a checked take may go without keys.
+    std::optional<double> max_gap;
+    int max_gap_line = 0;
 };
 
 // How a restored text binds its local requirements: to the CPs saved with the state (they

@@ -306,5 +306,49 @@ TEST_F(CheckerTest, JsonRecordHasEveryField) {
     EXPECT_EQ(j["keys"], 8);
 }
 
+TEST_F(CheckerTest, SliderRecordNotRepeatedBesideAValueRange) {
+    model.set_cps(left, std::vector<double>{0, 5, 10}, std::vector<double>{-0.1, 1.0, 1.7});
+    model.add_requirement(info("peak", Scope::Channel), each_cp({left}, pattern(ConstraintKind::Range, {V(0)}, {0, 1.2})));
+    // Frame 10 is reported by the requirement only; frame 0 by the slider (the range allows it not either).
+    expect_rows(check_model(model, nullptr),
+                {{"constraint", "peak", "channel", "range", {"smileL"}, {0}, -0.1, 0, 1.2},
+                 {"constraint", "peak", "channel", "range", {"smileL"}, {10}, 1.7, 0, 1.2}});
+    CheckOptions no_slider;
+    no_slider.slider_range = false;
+    model.set_cps(right, std::vector<double>{0, 10}, std::vector<double>{0, 1.5});
+    for (const Row& r : rows(check_model(model, nullptr, no_slider))) EXPECT_NE(r.kind, "slider_range");
+    EXPECT_EQ(rows(check_model(model, nullptr)).size(), 3u);  // smileR's key at frame 10 by the slider
+}
+
+TEST_F(CheckerTest, GapsAreFindingsAndSpeedsAreNotEvaluatedAcrossThem) {
+    // smileL jumps by 0.8 over 10 frames at first: a speed violation, unless those frames are
+    // a tracking gap.
+    model.add_requirement(info("speed", Scope::General),
+                          consecutive({}, pattern(ConstraintKind::Quotient, {V(1), V(0), T(1), T(0)}, {-0.05, 0.05})));
+    model.add_requirement(info("spacing", Scope::General),
+                          consecutive({}, pattern(ConstraintKind::Difference, {T(1), T(0)}, {2, kInf})));
+    CheckReport without = check_model(model, nullptr);
+    EXPECT_EQ(without.violations.size(), 3u);  // smileL 0-10 and 20-30, smileR 20-30
+    CheckOptions options;
+    options.gaps = {{0, 10}};
+    options.max_gap = 3;
+    options.gap_origin = "r.toml";
+    options.gap_line = 1;
+    CheckReport report = check_model(model, nullptr, options);
+    expect_rows(report, {{"gap", "max gap", "general", "max_gap", {}, {0, 10}, 10, 0, 3},
+                         {"constraint", "speed", "general", "quotient", {"smileL"}, {20, 30}, -0.09, -0.05, 0.05},
+                         {"constraint", "speed", "general", "quotient", {"smileR"}, {20, 30}, -0.085, -0.05, 0.05}});
+    EXPECT_EQ(report.across_gaps, 2u);   // the speeds of both channels from frame 0 to 10
+    EXPECT_EQ(report.checked, without.checked - 2);  // the spacing across the gap is still checked
+    nlohmann::json j = nlohmann::json::parse(report_json(report, 30));
+    EXPECT_EQ(j["across_gaps"], 2);
+    EXPECT_EQ(j["violations"][0]["kind"], "gap");
+    EXPECT_EQ(j["violations"][0]["unit"], "frames");
+    EXPECT_DOUBLE_EQ(j["violations"][0]["measured_seconds"].get<double>(), 10.0 / 30);
+    EXPECT_EQ(j["violations"][1]["unit"], "per frame");
+    EXPECT_DOUBLE_EQ(j["violations"][1]["measured_per_second"].get<double>(), -0.09 * 30);
+    EXPECT_EQ(j["violations"][1]["allowed_per_second"], nlohmann::json::array({-0.05 * 30, 0.05 * 30}));
+}
+
 }  // namespace
 }  // namespace mien

@@ -34,10 +34,12 @@ TEST(LiveLinkFace, RealCaptureFacial) {
     EXPECT_EQ(take.channels.back(), "TongueOut");
     EXPECT_EQ(take.rows, 1913u);
     EXPECT_EQ(take.untracked, 0u);
-    EXPECT_EQ(take.merged, 0u);
     ASSERT_EQ(take.frames.size(), 1913u);
     EXPECT_EQ(take.frames.front(), 1.0);
-    EXPECT_EQ(take.frames.back(), 1914.0);  // one 2-frame step in the take (a dropped sample)
+    // 12:24:24:19.960 to 12:25:28:05.435 is 63.757917 s: frame 1913.7375. Samples come every
+    // 1.9995 timecode frames, not 2 (the phone's clock drifts against the timecode), and one
+    // sample is missing: 1913 rows over 1912.74 frames.
+    EXPECT_DOUBLE_EQ(take.frames.back(), 1913.7375);
     // First value of EyeBlinkLeft, as the 32-bit float ARKit measured.
     EXPECT_EQ(take.values[0][0], static_cast<double>(0.0179804321f));
     size_t above = 0;
@@ -57,7 +59,7 @@ TEST(LiveLinkFace, RealCaptureApfelSkipsUntrackedRows) {
     EXPECT_EQ(take.rows, 1926u);
     EXPECT_EQ(take.untracked, 35u);
     EXPECT_EQ(take.frames.size(), 1891u);
-    EXPECT_EQ(take.frames.back(), 1928.0);  // the .blend's last key
+    EXPECT_NEAR(take.frames.back(), 1928.0, 0.5);  // the .blend's last key, placed at the rounded frame
     size_t above = 0;
     for (const auto& ch : take.values)
         for (double v : ch) above += v > 1.0;
@@ -73,18 +75,21 @@ TEST(LiveLinkFace, FramesFollowTheTimecode) {
                        "01:00:00:07.990,0\n"                    // tracking lost
                        "01:00:01:00.000,61,0.1,0.2,0.5,0.3\n";  // next second: 60 timecode frames from the start
     LiveLinkTake take = parse_livelinkface_csv(text, "t.csv");
-    EXPECT_EQ(take.frames, (std::vector<double>{1, 2, 4, 31}));
+    EXPECT_EQ(take.frames, (std::vector<double>{1, 2, 4.005, 31}));  // the sub-frame time is kept
     EXPECT_EQ(take.channels, (std::vector<std::string>{"EyeBlinkLeft", "JawOpen", "MouthSmileLeft"}));
     EXPECT_EQ(take.untracked, 1u);
     EXPECT_EQ(take.lines, (std::vector<size_t>{2, 3, 4, 6}));
     EXPECT_EQ(take.values[2][0], static_cast<double>(0.3f));
-    // At 60 fps output every row lands on its own timecode frame.
+    // At 60 fps every row lands on its own timecode frame.
     LiveLinkTake at60 = parse_livelinkface_csv(text, "t.csv", 60);
-    EXPECT_EQ(at60.frames, (std::vector<double>{1, 3, 7, 61}));
-    // At 24 fps rows that fall on the previous row's frame are dropped (and counted).
+    EXPECT_EQ(at60.frames, (std::vector<double>{1, 3, 7.01, 61}));
+    // Below the capture rate no row is lost: rows keep their own times between frames.
     LiveLinkTake at10 = parse_livelinkface_csv(text, "t.csv", 10);
-    EXPECT_EQ(at10.frames, (std::vector<double>{1, 2, 11}));
-    EXPECT_EQ(at10.merged, 1u);
+    ASSERT_EQ(at10.frames.size(), 4u);
+    EXPECT_DOUBLE_EQ(at10.frames[1], 1.333333);  // 2/60 s at 10 fps, to the micro-frame
+    EXPECT_DOUBLE_EQ(at10.frames[2], 2.001667);
+    EXPECT_DOUBLE_EQ(at10.frames[3], 11);
+    EXPECT_EQ(at10.values[1].size(), 4u);
 }
 
 TEST(LiveLinkFace, CrlfBomAndTrailingBlankLines) {
@@ -118,6 +123,15 @@ TEST(LiveLinkFace, BadInputNamesFileLineAndProblem) {
     EXPECT_EQ(parse_error("Timecode,BlendShapeCount,JawOpen,\n"), "take.csv:1: column 4 has no name");
     EXPECT_EQ(parse_error("Timecode,BlendShapeCount,HeadYaw\n"), "take.csv:1: the header names no blendshape column");
     EXPECT_EQ(parse_error(kHeader), "take.csv:1: the take has a header but no rows");
+    EXPECT_EQ(parse_error(std::string("\xFF\xFET\0i\0m\0", 8)),
+              "take.csv:1: the file is UTF-16 text (it starts with a UTF-16 byte-order mark); Live Link Face takes are "
+              "UTF-8: save it as UTF-8");
+    EXPECT_EQ(parse_error(kHeader + std::string("01:00:00:00.000,61,0.1\0", 24)),
+              "take.csv:2: a NUL byte at offset 91: not a text file (or UTF-16 text without a byte-order mark); Live "
+              "Link Face takes are UTF-8 text");
+    EXPECT_EQ(parse_error("Timecode,BlendShapeCount,Jaw\xE9Open\n"),
+              "take.csv:1: the name of column 3, 'Jaw\\xE9Open', is not UTF-8 (byte 4 is 0xE9; bytes that are not "
+              "UTF-8 are shown as \\xNN)");
     EXPECT_EQ(parse_error(kHeader + "00:00:00:00.0,0\n"),
               "take.csv:2: the take has no tracked row (BlendShapeCount is 0 everywhere)");
     EXPECT_EQ(parse_error(kHeader + "00:00:00:00.0,61,0.1,0.2,0.5,0.3\n00:00:00:02.0,61,0.1,abc,0.5,0.3\n"),
