@@ -2,7 +2,7 @@
 // requirement file + Live Link Face take -> check -> JSON report.
 //
 // Input: an optional first line "#! WORD..." choosing options (fps24, fps60, noslider, empty,
-// noexpr, all), then the requirement file, a line "%%", and the take. Without "%%" the whole
+// expr, all), then the requirement file, a line "%%", and the take. Without "%%" the whole
 // input is the take, checked against the shipped Live Link Face requirements.
 //
 // mien-check must exit 0, 1 or 2 (anything else, or an exception out of it, aborts) and, unless
@@ -56,7 +56,7 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::string_view input(reinterpret_cast<const char*>(data), size);
     std::vector<std::string> args = {"mien-check"};
-    bool expressions = true;
+    bool expressions = false;  // loading the library costs more than the rest of a small check
     if (input.substr(0, 2) == "#!") {
         const size_t nl = input.find('\n');
         std::istringstream words(std::string(input.substr(2, nl == std::string_view::npos ? input.size() : nl - 2)));
@@ -67,7 +67,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             if (w == "noslider") args.push_back("--no-slider-check");
             if (w == "empty") args.push_back("--allow-empty");
             if (w == "all") args.push_back("--all");
-            if (w == "noexpr") expressions = false;
+            if (w == "expr") expressions = true;
         }
     }
     const fs::path requirements = work_dir() / "requirements.toml";

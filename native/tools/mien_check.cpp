@@ -670,6 +670,9 @@ json check_take(const Take& take, const CheckSettings& settings, size_t& keys, b
         }
         keys += ch.times.size();
     }
+    // Seconds in requirements count from a take's first row (frame 1). A scene's are counted as
+    // the add-on counts them when the same files are loaded in Blender (from frame 0).
+    if (take.kind == "csv") model->requirements->time_origin = 1;
     for (const auto& file : settings.requirement_files) {
         std::ifstream in(file, std::ios::binary);
         std::ostringstream text;

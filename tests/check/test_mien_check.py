@@ -266,12 +266,20 @@ class BlendTests(Scratch):
             csv_entry, blend_entry = report["inputs"]
             self.assertEqual(blend_entry["status"], "violations")
             self.assertEqual(blend_entry["object"], "LLF_Face")
-            self.assertEqual(blend_entry["keys"], csv_entry["keys"])
-            self.assertEqual(blend_entry["checked"], csv_entry["checked"])
             self.assertEqual(blend_entry["samples"], 0)  # LINEAR keys: nothing to check between them
             self.assertEqual(counts(blend_entry["violations"]), EXPECTED_BLEND[take])
-            # Record for record: frames, channels, CPs, measured values, intervals.
-            self.assertEqual(blend_entry["violations"], csv_entry["violations"])
+            # The scenes were made with each row on the nearest frame (a row that rounds onto the
+            # previous one's frame is lost there); the .csv keeps every row at its own time. Up to
+            # that the two agree record for record: requirement, channels, frames (rounded),
+            # intervals, and the measured values to 0.1 % (speeds over 1.9995 frames, not 2).
+            self.assertLessEqual(blend_entry["keys"], csv_entry["keys"])
+            self.assertLessEqual(csv_entry["keys"] - blend_entry["keys"], 52)
+            records = [v for v in csv_entry["violations"] if v["kind"] != "gap"]
+            self.assertEqual(len(records), len(blend_entry["violations"]))
+            for c, b in zip(records, blend_entry["violations"]):
+                self.assertEqual((c["requirement"], c["channels"], rounded(c["frames"]), c["allowed"]),
+                                 (b["requirement"], b["channels"], rounded(b["frames"]), b["allowed"]))
+                self.assertAlmostEqual(c["measured"], b["measured"], delta=1e-3 * max(1, abs(b["measured"])))
 
     def test_passing_blend_excerpt_exits_0(self):
         excerpt = self.make_scene("excerpt")
@@ -546,6 +554,14 @@ class RobustTests(Scratch):
         (v,) = report["inputs"][0]["violations"]
         self.assertEqual((v["requirement"], v["scope"], v["frames"]), ("hold", "local", [2.0, 3.0]))
         self.assertAlmostEqual(v["measured"], 0.4, places=6)
+        # On a real take the samples lie between frames: a CP is named by the frame it shows on.
+        r = self.reqs('[[requirement]]\nname = "jaw peak"\nscope = "local"\ncps = { A = "JawOpen@399", '
+                      'B = "JawOpen@400" }\nconstraint = "B.v - A.v <= 0.4"\n', "real.toml")
+        rc, report, stdout, stderr = self.check(os.path.join(DATA, "apfel.csv"), "-r", r, "--no-slider-check")
+        self.assertEqual(rc, 1, stdout + stderr)
+        local = [v for v in report["inputs"][0]["violations"] if v["kind"] != "gap"]
+        self.assertEqual([(v["requirement"], v["frames"]) for v in local], [("jaw peak", [398.945, 399.945])])
+        self.assertAlmostEqual(local[0]["measured"], 0.436989, places=6)
         # A CP that is not there is bad requirements, naming it.
         missing = self.reqs('[[requirement]]\nname = "x"\nscope = "local"\ncps = { A = "JawOpen@9" }\n'
                             'constraint = "A.v <= 1"\n', "missing.toml")
@@ -661,6 +677,21 @@ class RobustTests(Scratch):
             rc, _, stderr = run(take, "-r", r)
             self.assertEqual(rc, 2)
             self.assertIn("r.toml:3:%d: division by zero" % column, stderr)
+
+    def test_during_counts_from_the_first_row(self):
+        # Frames 1-5; "the first 0.1 s" is frames 1 to 4 (3 frames after the first).
+        take = self.write("t.csv", HEADER + rows((0, 0.1, 0.1), (2, 0.1, 0.1), (4, 0.1, 0.1), (6, 0.9, 0.1),
+                                                 (8, 0.9, 0.1)))
+        r = self.reqs('[[requirement]]\nname = "calm start"\nscope = "channel"\nchannel = "JawOpen"\n'
+                      'during = ["0s", "100ms"]\nconstraint = "v <= 0.5"\n')
+        rc, report, stdout, _ = self.check(take, "-r", r)
+        self.assertEqual(rc, 1, stdout)
+        self.assertEqual([v["frames"] for v in report["inputs"][0]["violations"]], [[4.0]])
+        # Frames are frames: during = [1, 3] leaves frame 4 out.
+        r = self.reqs('[[requirement]]\nname = "calm start"\nscope = "channel"\nchannel = "JawOpen"\n'
+                      'during = [1, 3]\nconstraint = "v <= 0.5"\n', "frames.toml")
+        rc, report, stdout, _ = self.check(take, "-r", r)
+        self.assertEqual(rc, 0, stdout)
 
     def test_json_carries_units(self):
         rc, report, _, _ = self.check(os.path.join(DATA, "apfel.csv"), "-r", REQS)

@@ -195,7 +195,10 @@ std::vector<CurveRange> curve_ranges(const Model& model, ChannelId c) {
 }
 
 void check_samples(const Model& model, const CheckState& state, CheckReport& report) {
-    for (const auto& [c, samples] : state.samples) {
+    for (const auto& entry : state.samples) {
+        // Named references, not a structured binding: the lambdas below capture them.
+        const ChannelId c = entry.first;
+        const CheckSamples& samples = entry.second;
         if (!model.valid_channel(c)) continue;
         const Channel& ch = model.channel(c);
         std::vector<double> key_times;

@@ -198,6 +198,10 @@ LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& or
                                         trim(field)));
             row[k] = static_cast<double>(f);
         }
+        // Only at an absurdly low frame rate can two timecodes meet on one micro-frame.
+        if (!take.frames.empty() && !(frame > take.frames.back()))
+            parse_error(origin, line_no,
+                        fmt::format("timecode {} falls on the previous tracked row's time at {} fps", trim(fields[0]), fps));
         previous_t = t;
         previous_tc = std::string(trim(fields[0]));
         if (!have_first) {

@@ -31,6 +31,14 @@ constexpr size_t kMaxCpsPerExpression = 512;
 struct Pos {
     int line = 1, column = 1;
 };
+// A point in time as a frame: seconds count from `origin` (a take's first frame), frames are
+// frames as shown.
+double frame_of(const Quantity& q, double fps, double origin) {
+    const double frames = q.in_frames(fps);
+    const bool seconds = q.unit == Unit::Seconds || q.unit == Unit::Milliseconds;
+    return seconds && std::isfinite(frames) ? frames + origin : frames;
+}
+
 Pos pos_of(const toml::node& n) {
     const auto& s = n.source();
     return {static_cast<int>(std::max<uint32_t>(1, s.begin.line)), static_cast<int>(std::max<uint32_t>(1, s.begin.column))};
@@ -117,10 +125,10 @@ struct Reader {
         q.dim = 1;
         return q;
     }
-    Interval time_range(const toml::node& n, const char* key, double fps) const {
+    Interval time_range(const toml::node& n, const char* key, double fps, double origin) const {
         const toml::array* a = n.as_array();
         if (!a || a->size() != 2) fail(n, fmt::format("'{}' must be [from, to], e.g. [\"1s\", \"2.5s\"]", key));
-        Interval r{time((*a)[0], key, true).in_frames(fps), time((*a)[1], key, true).in_frames(fps)};
+        Interval r{frame_of(time((*a)[0], key, true), fps, origin), frame_of(time((*a)[1], key, true), fps, origin)};
         if (r.lo > r.hi) fail(n, fmt::format("reversed interval in '{}': {} is after {} (frames)", key, r.lo, r.hi));
         return r;
     }
@@ -185,15 +193,21 @@ struct Group {
     std::vector<ConstraintPattern> patterns;
 };
 
+// The CP of the channel nearest to frame t, within half a frame (or half the time grid when
+// that is coarser): "jawOpen@48" names the key shown on frame 48, also when it lies between
+// frames (a capture's samples keep their own times).
 void check_cp_channel_time(const Model& model, ChannelId c, double t, CpId& out, std::string& why) {
     const Channel& ch = model.channel(c);
-    double tol = std::max(1e-6, model.options().time_step * 0.5);
+    const double tol = std::max(0.5, model.options().time_step * 0.5);
+    double best = tol;
     for (CpId id : ch.cps) {
-        if (std::fabs(model.cp_time(id) - t) <= tol) {
+        const double d = std::fabs(model.cp_time(id) - t);
+        if (d <= best && (out < 0 || d < best)) {
             out = id;
-            return;
+            best = d;
         }
     }
+    if (out >= 0) return;
     std::string list;
     size_t shown = 0;
     for (CpId id : ch.cps) {
@@ -269,7 +283,7 @@ void load_one_requirement(Model& model, RequirementsState& state, LoadedText& lo
     if (cs.empty() && !symmetric) r.fail(t, "a requirement needs 'constraint' or 'constraints'");
 
     Interval during = Interval::all();
-    if (const toml::node* n = t.get("during")) during = r.time_range(*n, "during", fps);
+    if (const toml::node* n = t.get("during")) during = r.time_range(*n, "during", fps, state.time_origin);
 
     std::vector<std::pair<RequirementInfo, Template>> out;
 
@@ -469,7 +483,7 @@ void load_one_requirement(Model& model, RequirementsState& state, LoadedText& lo
                 CpId saved = bind->cps[names.size()];
                 if (model.valid_cp(saved) && model.cp(saved).channel == ch) id = saved;
             }
-            if (id < 0) check_cp_channel_time(model, ch, q->in_frames(fps), id, why);
+            if (id < 0) check_cp_channel_time(model, ch, frame_of(*q, fps, state.time_origin), id, why);
             if (id < 0) r.fail(v, "constraint on a CP that does not exist: " + why, MIEN_ERROR_NOT_FOUND);
             if (std::find(cps.begin(), cps.end(), id) != cps.end())
                 r.fail(v, fmt::format("'{}' names the same CP as another entry", k.str()));

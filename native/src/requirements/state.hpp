@@ -118,6 +118,9 @@ struct RequirementsState {
     std::vector<ExpressionAction> actions;
     int64_t next_action = 1;
     std::vector<LocalConstraint> locals;
+    // The frame at which times written in seconds count from (`during`, "channel@2s"): a checked
+    // take's first frame. Frames ("48", "48f") are frames as shown whatever the origin.
+    double time_origin = 0;
 
     LoadedText* find_text(const std::string& origin);
     ExpressionAction* find_action(int64_t id);

@@ -90,6 +90,13 @@ TEST(LiveLinkFace, FramesFollowTheTimecode) {
     EXPECT_DOUBLE_EQ(at10.frames[2], 2.001667);
     EXPECT_DOUBLE_EQ(at10.frames[3], 11);
     EXPECT_EQ(at10.values[1].size(), 4u);
+    // Rows a timecode frame apart meet on one micro-frame only at a rate no take is shown at.
+    try {
+        parse_livelinkface_csv(text, "t.csv", 1e-6);
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()), "t.csv:3: timecode 01:00:00:02.000 falls on the previous tracked row's time at 1e-06 fps");
+    }
 }
 
 TEST(LiveLinkFace, CrlfBomAndTrailingBlankLines) {
