@@ -1,4 +1,4 @@
-# mien-check: the command-line checker (issue 5). Added by native/CMakeLists.txt.
+# mien-check: the command-line checker. Added by native/CMakeLists.txt.
 if(NOT MIEN_PORTABLE_BUILD)
   find_package(CLI11 REQUIRED)
 endif()

@@ -1,5 +1,5 @@
 // mien-check: check Live Link Face takes (.csv, natively) and Blender scenes (.blend, through
-// Blender in the background) against requirement files, for pipelines (issue 5).
+// Blender in the background) against requirement files, for pipelines.
 //
 //   mien-check INPUT... --requirements FILE [--requirements FILE ...] [--object NAME]
 //              [--json REPORT] [--fps N] [--expressions DIR] [--all] [--allow-empty]

@@ -1,4 +1,4 @@
-# Command tests of mien-check (issue 5), included from native/tools/CMakeLists.txt so that they
+# Command tests of mien-check, included from native/tools/CMakeLists.txt so that they
 # exist wherever the command is built. Python standard library only (no pytest on Debian's CI).
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
 set(MIEN_CHECK_TEST_SCRIPT ${PROJECT_SOURCE_DIR}/tests/check/test_mien_check.py)

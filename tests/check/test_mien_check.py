@@ -1,4 +1,4 @@
-"""Command tests of mien-check (issue 5) on the real Live Link Face captures, in both forms.
+"""Command tests of mien-check on the real Live Link Face captures, in both forms.
 
 Run by ctest (see check_tests.cmake) as `python3 test_mien_check.py CLASS`; needs
   MIEN_CHECK       the mien-check binary

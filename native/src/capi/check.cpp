@@ -1,4 +1,4 @@
-// C ABI of the checker (issue 5): mien_check_json, mien_check_samples, mien_check_curves,
+// C ABI of the checker: mien_check_json, mien_check_samples, mien_check_curves,
 // mien_check_mode.
 #include <fmt/format.h>
 

@@ -1,4 +1,4 @@
-// Bezier segments of Blender F-curves, evaluated natively for the between-key check (issue 5):
+// Bezier segments of Blender F-curves, evaluated natively for the between-key check:
 // where a value requirement can fail between two keys, the curve's exact peaks.
 //
 // A segment runs from a key (x0, y0) through its right handle (x1, y1) and the next key's

@@ -1,4 +1,4 @@
-// Checking an animation against its posed requirements (issue 5): every alive constraint of
+// Checking an animation against its posed requirements: every alive constraint of
 // every posed requirement is evaluated at the CPs' actual values (Variable::exact, not the
 // grid); keys outside a channel's slider range are reported even without a requirement (Blender
 // clamps them on playback); sampled curve values between keys are checked against the

@@ -1,5 +1,5 @@
 // An F-curve as the host stores it (keys, Bezier handles, the interpolation of each segment)
-// turned into the between-key samples the checker reads (issue 5): the exact extremes of its
+// turned into the between-key samples the checker reads: the exact extremes of its
 // Bezier segments (check/bezier.hpp) merged with the values the host evaluated itself (easing
 // modes, F-modified curves). Used by mien_check_curves; mien-check sends its exports there.
 #pragma once

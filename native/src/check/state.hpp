@@ -1,5 +1,5 @@
 // What the checker keeps on a model between calls: sampled curve values per channel, sent by
-// mien_check_samples and consumed by the next mien_check_json (between-key checks, issue 5).
+// mien_check_samples and consumed by the next mien_check_json (between-key checks).
 #pragma once
 
 #include <map>

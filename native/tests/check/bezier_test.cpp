@@ -1,4 +1,4 @@
-// Native evaluation of Blender's Bezier segments (between-key check, issue 5). Agreement with
+// Native evaluation of Blender's Bezier segments (between-key check). Agreement with
 // Blender's own evaluation is tested on scenes in tests/check (BlendTests).
 #include <gtest/gtest.h>
 

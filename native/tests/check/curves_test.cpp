@@ -1,5 +1,5 @@
 // mien_check_curves: the between-key check from a channel's keys, handles and interpolation
-// modes in one call (issue 5), through the C ABI as the add-on and mien-check call it.
+// modes in one call, through the C ABI as the add-on and mien-check call it.
 #include <gtest/gtest.h>
 
 #include <cmath>
