@@ -77,6 +77,18 @@ class Scratch(unittest.TestCase):
         with open(out, encoding="utf-8") as f:
             return rc, json.load(f), stdout, stderr
 
+    def assert_same_records(self, csv_records, blend_records):
+        """A take's .csv and .blend forms report the same records: requirement, channels, frames
+        (the .csv's own sub-frame times rounded as the conversion placed the keys), interval, and
+        the measured value to 0.1 % (a speed over 1.9995 frames in one, 2 in the other). The
+        .csv's gap records have no counterpart: a scene is checked for gaps only on request."""
+        csv_records = [v for v in csv_records if v["kind"] != "gap"]
+        self.assertEqual(len(csv_records), len(blend_records))
+        for c, b in zip(csv_records, blend_records):
+            self.assertEqual((c["requirement"], c["channels"], rounded(c["frames"]), c["allowed"]),
+                             (b["requirement"], b["channels"], rounded(b["frames"]), b["allowed"]))
+            self.assertAlmostEqual(c["measured"], b["measured"], delta=1e-3 * max(1, abs(b["measured"])))
+
     def make_scene(self, kind):
         out = self.path(kind + ".blend")
         p = subprocess.run([BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "--python",
@@ -274,12 +286,23 @@ class BlendTests(Scratch):
             # intervals, and the measured values to 0.1 % (speeds over 1.9995 frames, not 2).
             self.assertLessEqual(blend_entry["keys"], csv_entry["keys"])
             self.assertLessEqual(csv_entry["keys"] - blend_entry["keys"], 52)
-            records = [v for v in csv_entry["violations"] if v["kind"] != "gap"]
-            self.assertEqual(len(records), len(blend_entry["violations"]))
-            for c, b in zip(records, blend_entry["violations"]):
-                self.assertEqual((c["requirement"], c["channels"], rounded(c["frames"]), c["allowed"]),
-                                 (b["requirement"], b["channels"], rounded(b["frames"]), b["allowed"]))
-                self.assertAlmostEqual(c["measured"], b["measured"], delta=1e-3 * max(1, abs(b["measured"])))
+            self.assert_same_records(csv_entry["violations"], blend_entry["violations"])
+
+    def test_every_scope_on_a_blend(self):
+        # Expression-scope requirements (the default library) and local ones name a scene's keys too.
+        blend = os.path.join(DATA, "apfel_30fps.blend")
+        repertoire = os.path.join(SOURCE, "examples", "requirements", "repertoire.toml")
+        local = self.write("local.toml", '[[requirement]]\nname = "jaw peak"\nscope = "local"\n'
+                                         'cps = { A = "jawOpen@399", B = "jawOpen@400" }\nconstraint = "B.v - A.v <= 0.4"\n')
+        out = self.path("r.json")
+        rc, stdout, stderr = run(blend, "-r", repertoire, "-r", local, "--json", out, "--no-slider-check")
+        self.assertEqual(rc, 1, stdout + stderr)
+        with open(out, encoding="utf-8") as f:
+            entry = json.load(f)["inputs"][0]
+        found = counts(entry["violations"])
+        self.assertEqual(found["jaw peak"], 1)
+        self.assertIn("sleepy-lids", found)
+        self.assertNotIn("max gap", found)
 
     def test_passing_blend_excerpt_exits_0(self):
         excerpt = self.make_scene("excerpt")
@@ -390,8 +413,8 @@ class BlendTests(Scratch):
         self.assertGreater(len(between), 100)
         # At the keys it is the same take: the same records as its CSV form.
         _, report, _, _ = self.report(os.path.join(DATA, "facial.csv"))
-        self.assertEqual([v for v in entry["violations"] if v["kind"] != "between_keys"],
-                         report["inputs"][0]["violations"])
+        self.assert_same_records(report["inputs"][0]["violations"],
+                                 [v for v in entry["violations"] if v["kind"] != "between_keys"])
         # Every peak is where Blender's own evaluation puts it, and nothing between the keys
         # goes further.
         p = subprocess.run([BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "--python",
@@ -422,7 +445,7 @@ class BlendTests(Scratch):
             with open(a, encoding="utf-8") as f:
                 entries = json.load(f)["inputs"]
             if k == 0:
-                self.assertEqual([counts(e["violations"]) for e in entries], [EXPECTED["facial"], EXPECTED["apfel"]])
+                self.assertEqual([counts(e["violations"]) for e in entries], [EXPECTED_BLEND["facial"], EXPECTED_BLEND["apfel"]])
             else:
                 self.assertEqual([e["samples"] > 0 and len(e["violations"]) > 0 for e in entries], [True, True])
 
@@ -442,7 +465,7 @@ class BlendTests(Scratch):
         self.assertEqual(rc, 1, stdout + stderr)
         self.assertIn("short Blender start did not reach the export; running Blender as usual", stderr)
         self.assertIn("Blender started as usual", stderr)
-        self.assertEqual(counts(report["inputs"][0]["violations"]), EXPECTED["facial"])
+        self.assertEqual(counts(report["inputs"][0]["violations"]), EXPECTED_BLEND["facial"])
 
     def test_blender_option_chooses_the_blender(self):
         # A Blender that notes each start, then runs the real one: --blender starts it, over a
@@ -458,7 +481,7 @@ class BlendTests(Scratch):
         rc, report, stdout, stderr = self.report(blend, extra=("--blender", wrapper),
                                                  env={"MIEN_BLENDER": self.path("nonexistent/blender")})
         self.assertEqual(rc, 1, stdout + stderr)
-        self.assertEqual(counts(report["inputs"][0]["violations"]), EXPECTED["facial"])
+        self.assertEqual(counts(report["inputs"][0]["violations"]), EXPECTED_BLEND["facial"])
         with open(log) as f:
             self.assertIn("started", f.read())
 
