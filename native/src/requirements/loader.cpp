@@ -125,10 +125,10 @@ struct Reader {
         q.dim = 1;
         return q;
     }
-    Interval time_range(const toml::node& n, const char* key, double fps, double origin) const {
+    Interval time_range(const toml::node& n, const char* key, double fps, double time_origin) const {
         const toml::array* a = n.as_array();
         if (!a || a->size() != 2) fail(n, fmt::format("'{}' must be [from, to], e.g. [\"1s\", \"2.5s\"]", key));
-        Interval r{frame_of(time((*a)[0], key, true), fps, origin), frame_of(time((*a)[1], key, true), fps, origin)};
+        Interval r{frame_of(time((*a)[0], key, true), fps, time_origin), frame_of(time((*a)[1], key, true), fps, time_origin)};
         if (r.lo > r.hi) fail(n, fmt::format("reversed interval in '{}': {} is after {} (frames)", key, r.lo, r.hi));
         return r;
     }
