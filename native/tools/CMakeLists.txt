@@ -6,6 +6,10 @@ endif()
 add_executable(mien-check mien_check.cpp batch.cpp junit.cpp)
 target_link_libraries(mien-check PRIVATE mien_engine CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
 target_compile_options(mien-check PRIVATE ${MIEN_WARNINGS})
+# Run from its build folder, mien-check uses the source tree's expression library by default;
+# installed, the copy in <prefix>/share/mien/expressions.
+target_compile_definitions(mien-check PRIVATE MIEN_BUILD_TOOLS_DIR="${CMAKE_CURRENT_BINARY_DIR}"
+                                              MIEN_SOURCE_EXPRESSIONS_DIR="${PROJECT_SOURCE_DIR}/expressions")
 
 # The Blender export script lives beside the binary in the build tree and in
 # <prefix>/share/mien once installed; mien-check looks in both (or $MIEN_BLENDER_EXPORT).
@@ -21,6 +25,7 @@ foreach(_module compat curves)
   install(FILES ${PROJECT_SOURCE_DIR}/addon/mien/${_module}.py DESTINATION share/mien
           RENAME mien_${_module}.py)
 endforeach()
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/expressions/ DESTINATION share/mien/expressions FILES_MATCHING PATTERN "*.toml")
 
 # Command tests (tests/check/): run the built binary on the real captures.
 if(MIEN_PORTABLE_BUILD)

@@ -118,7 +118,8 @@ std::vector<TestCase> testcases_of(const json& entry) {
     static const json no_violations = json::array();
     // A reference into the entry: the test cases point at its records.
     const json& violations = entry.contains("violations") ? entry["violations"] : no_violations;
-    if (entry.contains("checked") && !index.count(RequirementKey{"slider range", "", 0})) {
+    if (entry.contains("checked") && entry.value("slider_check", true) &&
+        !index.count(RequirementKey{"slider range", "", 0})) {
         index[RequirementKey{"slider range", "", 0}] = tests.size();
         tests.push_back({"slider range", "", {}});
     }

@@ -1,4 +1,4 @@
-"""Command tests of mien-check (issue 5) on the real Live Link Face captures, in both forms.
+"""Command tests of mien-check on the real Live Link Face captures, in both forms.
 
 Run by ctest (see check_tests.cmake) as `python3 test_mien_check.py CLASS`; needs
   MIEN_CHECK       the mien-check binary
@@ -24,12 +24,23 @@ BLENDER = os.environ.get("MIEN_BLENDER", "blender")
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 # What the example requirements find in the real captures (measured when they were written;
-# see the comments in livelinkface-take.toml).
-EXPECTED = {
+# see the comments in livelinkface-take.toml). The .blend forms have no gap records: a scene's
+# keys are checked for gaps only when a requirement file sets max_gap.
+EXPECTED_BLEND = {
     "facial": {"slider range": 9},
     "apfel": {"slider range": 52, "jaw range": 8, "jaw speed": 1, "smile timing": 1, "blink symmetry": 1,
               "smile symmetry": 2},
 }
+EXPECTED = {"facial": EXPECTED_BLEND["facial"], "apfel": dict(EXPECTED_BLEND["apfel"], **{"max gap": 7})}
+# apfel.csv's stretches without tracking longer than the default max_gap (100 ms), as the
+# frames (rounded) of the keys around them: 133 ms to 300 ms each.
+APFEL_GAPS = [[222, 226], [236, 241], [401, 405], [566, 573], [578, 587], [1228, 1232], [1442, 1451]]
+
+
+def rounded(frames):
+    """Frames of a .csv take's keys (their own, sub-frame times) as the .blend conversions place
+    them: at the nearest frame."""
+    return [round(f) for f in frames]
 
 
 def run(*args, env=None):
@@ -66,6 +77,18 @@ class Scratch(unittest.TestCase):
         with open(out, encoding="utf-8") as f:
             return rc, json.load(f), stdout, stderr
 
+    def assert_same_records(self, csv_records, blend_records):
+        """A take's .csv and .blend forms report the same records: requirement, channels, frames
+        (the .csv's own sub-frame times rounded as the conversion placed the keys), interval, and
+        the measured value to 0.1 % (a speed over 1.9995 frames in one, 2 in the other). The
+        .csv's gap records have no counterpart: a scene is checked for gaps only on request."""
+        csv_records = [v for v in csv_records if v["kind"] != "gap"]
+        self.assertEqual(len(csv_records), len(blend_records))
+        for c, b in zip(csv_records, blend_records):
+            self.assertEqual((c["requirement"], c["channels"], rounded(c["frames"]), c["allowed"]),
+                             (b["requirement"], b["channels"], rounded(b["frames"]), b["allowed"]))
+            self.assertAlmostEqual(c["measured"], b["measured"], delta=1e-3 * max(1, abs(b["measured"])))
+
     def make_scene(self, kind):
         out = self.path(kind + ".blend")
         p = subprocess.run([BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "--python",
@@ -89,19 +112,22 @@ class CsvTests(Scratch):
         # apfel in detail: the records a reviewer would act on.
         rc, report, stdout, _ = self.report(os.path.join(DATA, "apfel.csv"))
         vs = [v for v in report["inputs"][0]["violations"] if v["requirement"] != "slider range"]
-        summary = [(v["requirement"], v["channels"], v["frames"], round(v["measured"], 4), v["allowed"]) for v in vs]
-        self.assertEqual(summary[0], ("jaw speed", ["JawOpen"], [399.0, 400.0], 0.437, [-0.4, 0.4]))
-        self.assertIn(("smile symmetry", ["MouthSmileLeft", "MouthSmileRight"], [411.0], 0.1219, [-0.12, 0.12]), summary)
-        self.assertIn(("blink symmetry", ["EyeBlinkLeft", "EyeBlinkRight"], [1465.0], 0.2294, [-0.2, 0.2]), summary)
-        self.assertIn(("smile timing", ["MouthSmileLeft"], [900.0, 901.0], -0.3275, [-0.3, 0.3]), summary)
-        jaw = [v["frames"][0] for v in vs if v["requirement"] == "jaw range"]
-        self.assertEqual(jaw, [887.0, 888.0, 889.0, 890.0, 891.0, 892.0, 893.0, 894.0])
+        vs = [v for v in vs if v["kind"] != "gap"]
+        summary = [(v["requirement"], v["channels"], rounded(v["frames"]), round(v["measured"], 4), v["allowed"])
+                   for v in vs]
+        self.assertEqual(summary[0], ("jaw speed", ["JawOpen"], [399, 400], 0.437, [-0.4, 0.4]))
+        self.assertEqual(vs[0]["frames"], [398.945, 399.945])  # the samples' own times
+        self.assertIn(("smile symmetry", ["MouthSmileLeft", "MouthSmileRight"], [411], 0.1219, [-0.12, 0.12]), summary)
+        self.assertIn(("blink symmetry", ["EyeBlinkLeft", "EyeBlinkRight"], [1465], 0.2294, [-0.2, 0.2]), summary)
+        self.assertIn(("smile timing", ["MouthSmileLeft"], [900, 901], -0.3275, [-0.3, 0.3]), summary)
+        jaw = [round(v["frames"][0]) for v in vs if v["requirement"] == "jaw range"]
+        self.assertEqual(jaw, [887, 888, 889, 890, 891, 892, 893, 894])
         for v in vs:
             self.assertEqual(v["set"], "livelinkface-take")
             self.assertTrue(v["origin"].endswith("livelinkface-take.toml"), v["origin"])
             self.assertGreater(v["line"], 0)
         self.assertIn("jaw speed [physical, channel, set livelinkface-take", stdout)
-        self.assertIn("frame 399-400  JawOpen  speed 0.436989/frame not in [-0.4, 0.4]/frame", stdout)
+        self.assertIn("frame 398.945-399.945  JawOpen  speed 0.436989/frame not in [-0.4, 0.4]/frame", stdout)
         self.assertIn("35 rows without tracking", stdout)
 
     def test_passing_excerpt_exits_0(self):
@@ -152,7 +178,7 @@ class CsvTests(Scratch):
         self.assertEqual(entry["fps"], 60)
         self.assertEqual(counts(entry["violations"]), EXPECTED["apfel"])
         jaw = [v for v in entry["violations"] if v["requirement"] == "jaw speed"][0]
-        self.assertEqual(jaw["frames"], [797.0, 799.0])
+        self.assertEqual(rounded(jaw["frames"]), [797, 799])
         self.assertAlmostEqual(jaw["measured"], 0.436989 / 2, places=5)
 
 
@@ -253,12 +279,31 @@ class BlendTests(Scratch):
             csv_entry, blend_entry = report["inputs"]
             self.assertEqual(blend_entry["status"], "violations")
             self.assertEqual(blend_entry["object"], "LLF_Face")
-            self.assertEqual(blend_entry["keys"], csv_entry["keys"])
-            self.assertEqual(blend_entry["checked"], csv_entry["checked"])
             self.assertEqual(blend_entry["samples"], 0)  # LINEAR keys: nothing to check between them
-            self.assertEqual(counts(blend_entry["violations"]), EXPECTED[take])
-            # Record for record: frames, channels, CPs, measured values, intervals.
-            self.assertEqual(blend_entry["violations"], csv_entry["violations"])
+            self.assertEqual(counts(blend_entry["violations"]), EXPECTED_BLEND[take])
+            # The scenes were made with each row on the nearest frame (a row that rounds onto the
+            # previous one's frame is lost there); the .csv keeps every row at its own time. Up to
+            # that the two agree record for record: requirement, channels, frames (rounded),
+            # intervals, and the measured values to 0.1 % (speeds over 1.9995 frames, not 2).
+            self.assertLessEqual(blend_entry["keys"], csv_entry["keys"])
+            self.assertLessEqual(csv_entry["keys"] - blend_entry["keys"], 52)
+            self.assert_same_records(csv_entry["violations"], blend_entry["violations"])
+
+    def test_every_scope_on_a_blend(self):
+        # Expression-scope requirements (the default library) and local ones name a scene's keys too.
+        blend = os.path.join(DATA, "apfel_30fps.blend")
+        repertoire = os.path.join(SOURCE, "examples", "requirements", "repertoire.toml")
+        local = self.write("local.toml", '[[requirement]]\nname = "jaw peak"\nscope = "local"\n'
+                                         'cps = { A = "jawOpen@399", B = "jawOpen@400" }\nconstraint = "B.v - A.v <= 0.4"\n')
+        out = self.path("r.json")
+        rc, stdout, stderr = run(blend, "-r", repertoire, "-r", local, "--json", out, "--no-slider-check")
+        self.assertEqual(rc, 1, stdout + stderr)
+        with open(out, encoding="utf-8") as f:
+            entry = json.load(f)["inputs"][0]
+        found = counts(entry["violations"])
+        self.assertEqual(found["jaw peak"], 1)
+        self.assertIn("sleepy-lids", found)
+        self.assertNotIn("max gap", found)
 
     def test_passing_blend_excerpt_exits_0(self):
         excerpt = self.make_scene("excerpt")
@@ -369,8 +414,8 @@ class BlendTests(Scratch):
         self.assertGreater(len(between), 100)
         # At the keys it is the same take: the same records as its CSV form.
         _, report, _, _ = self.report(os.path.join(DATA, "facial.csv"))
-        self.assertEqual([v for v in entry["violations"] if v["kind"] != "between_keys"],
-                         report["inputs"][0]["violations"])
+        self.assert_same_records(report["inputs"][0]["violations"],
+                                 [v for v in entry["violations"] if v["kind"] != "between_keys"])
         # Every peak is where Blender's own evaluation puts it, and nothing between the keys
         # goes further.
         p = subprocess.run([BLENDER, "-b", "--factory-startup", "--python-exit-code", "1", "--python",
@@ -401,7 +446,7 @@ class BlendTests(Scratch):
             with open(a, encoding="utf-8") as f:
                 entries = json.load(f)["inputs"]
             if k == 0:
-                self.assertEqual([counts(e["violations"]) for e in entries], [EXPECTED["facial"], EXPECTED["apfel"]])
+                self.assertEqual([counts(e["violations"]) for e in entries], [EXPECTED_BLEND["facial"], EXPECTED_BLEND["apfel"]])
             else:
                 self.assertEqual([e["samples"] > 0 and len(e["violations"]) > 0 for e in entries], [True, True])
 
@@ -421,7 +466,7 @@ class BlendTests(Scratch):
         self.assertEqual(rc, 1, stdout + stderr)
         self.assertIn("short Blender start did not reach the export; running Blender as usual", stderr)
         self.assertIn("Blender started as usual", stderr)
-        self.assertEqual(counts(report["inputs"][0]["violations"]), EXPECTED["facial"])
+        self.assertEqual(counts(report["inputs"][0]["violations"]), EXPECTED_BLEND["facial"])
 
     def test_blender_option_chooses_the_blender(self):
         # A Blender that notes each start, then runs the real one: --blender starts it, over a
@@ -437,7 +482,7 @@ class BlendTests(Scratch):
         rc, report, stdout, stderr = self.report(blend, extra=("--blender", wrapper),
                                                  env={"MIEN_BLENDER": self.path("nonexistent/blender")})
         self.assertEqual(rc, 1, stdout + stderr)
-        self.assertEqual(counts(report["inputs"][0]["violations"]), EXPECTED["facial"])
+        self.assertEqual(counts(report["inputs"][0]["violations"]), EXPECTED_BLEND["facial"])
         with open(log) as f:
             self.assertIn("started", f.read())
 
@@ -449,6 +494,238 @@ class BlendTests(Scratch):
         self.assertEqual(first, second)
         with open(self.path("a.json"), "rb") as a, open(self.path("b.json"), "rb") as b:
             self.assertEqual(a.read(), b.read())
+
+
+HEADER = "Timecode,BlendShapeCount,JawOpen,MouthSmileLeft\n"
+
+
+def rows(*samples, start=0):
+    """Live Link Face rows: (timecode frame at 60 fps, jaw, smile) or (frame, None) for a row
+    without tracking."""
+    out = []
+    for frame, *values in samples:
+        frame += start
+        tc = "00:00:%02d:%06.3f" % (frame // 60, frame % 60)
+        out.append(tc + (",0" if values[0] is None else ",61," + ",".join("%g" % v for v in values)) + "\n")
+    return "".join(out)
+
+
+class RobustTests(Scratch):
+    """Bad bytes, every scope, gaps, exact times, the smaller options: small takes made here and
+    the real captures; .csv only (no Blender)."""
+
+    def check(self, *args):
+        out = self.path("r.json")
+        if os.path.exists(out):
+            os.remove(out)
+        rc, stdout, stderr = run(*args, "--json", out)
+        self.assertIn(rc, (0, 1, 2), stdout + stderr)
+        report = None
+        if os.path.exists(out):
+            with open(out, "rb") as f:
+                data = f.read()
+            data.decode("utf-8")  # strict: raises on a byte that is not UTF-8
+            report = json.loads(data)
+        return rc, report, stdout, stderr
+
+    def reqs(self, text, name="r.toml"):
+        return self.write(name, text)
+
+    def test_bytes_that_are_not_utf8_are_escaped_and_named(self):
+        r = self.reqs('[[requirement]]\nname = "jaw"\nconstraint = "v in [0, 1]"\n')
+        good = HEADER + rows((0, 0.1, 0.2), (2, 0.2, 0.2))
+        cases = {
+            "value.csv": (HEADER + rows((0, 0.1, 0.2)) + "00:00:00:02.000,61,0.\xe9,0.2\n").encode("latin-1"),
+            "column.csv": ("Timecode,BlendShapeCount,Jaw\xe9Open\n" + rows((0, 0.1))).encode("latin-1"),
+            "utf16.csv": good.encode("utf-16"),
+            "utf16be.csv": good.encode("utf-16-be"),
+            "binary.csv": bytes(range(256)) * 4,
+        }
+        for name, data in cases.items():
+            with open(self.path(name), "wb") as f:
+                f.write(data)
+            rc, report, stdout, stderr = self.check(self.path(name), "-r", r)
+            self.assertEqual(rc, 2, name + stdout + stderr)
+            (entry,) = report["inputs"]
+            self.assertEqual(entry["status"], "error", name)
+            self.assertIn(name + ":", entry["error"])
+        _, report, _, _ = self.check(self.path("value.csv"), "-r", r)
+        self.assertIn("'0.\\xE9' is not a number", report["inputs"][0]["error"])
+        self.assertIn("escaped", report)
+        _, report, _, stderr = self.check(self.path("column.csv"), "-r", r)
+        self.assertIn("the name of column 3, 'Jaw\\xE9Open', is not UTF-8 (byte 4 is 0xE9", report["inputs"][0]["error"])
+        self.assertIn("Jaw\\xE9Open", stderr)
+        _, report, _, _ = self.check(self.path("utf16.csv"), "-r", r)
+        self.assertIn("UTF-16", report["inputs"][0]["error"])
+        _, report, _, _ = self.check(self.path("utf16be.csv"), "-r", r)
+        self.assertIn("a NUL byte at offset 0", report["inputs"][0]["error"])
+        # A valid take whose file name is Latin-1: checked, and named with the byte escaped.
+        latin = os.path.join(os.fsencode(self.tmp), b"take_\xe9.csv")
+        with open(latin, "wb") as f:
+            f.write(good.encode())
+        rc, report, stdout, _ = self.check(os.fsdecode(latin), "-r", r)
+        self.assertEqual(rc, 0, stdout)
+        self.assertTrue(report["inputs"][0]["input"].endswith("take_\\xE9.csv"), report["inputs"][0]["input"])
+        self.assertEqual(report["escaped"], "1 string held bytes that are not UTF-8; each such byte is written as \\xNN")
+        self.assertIn("take_\\xE9.csv: 2 channels", stdout)
+
+    def test_local_requirements_name_the_keys_of_the_take(self):
+        take = self.write("t.csv", HEADER + rows((0, 0.1, 0.2), (2, 0.5, 0.2), (4, 0.3, 0.9)))
+        r = self.reqs('[[requirement]]\nname = "hold"\nscope = "local"\n'
+                      'cps = { A = "JawOpen@2", B = "MouthSmileLeft@3" }\nconstraint = "B.v - A.v in [0, 0.2]"\n')
+        rc, report, stdout, stderr = self.check(take, "-r", r)
+        self.assertEqual(rc, 1, stdout + stderr)
+        (v,) = report["inputs"][0]["violations"]
+        self.assertEqual((v["requirement"], v["scope"], v["frames"]), ("hold", "local", [2.0, 3.0]))
+        self.assertAlmostEqual(v["measured"], 0.4, places=6)
+        # On a real take the samples lie between frames: a CP is named by the frame it shows on.
+        r = self.reqs('[[requirement]]\nname = "jaw peak"\nscope = "local"\ncps = { A = "JawOpen@399", '
+                      'B = "JawOpen@400" }\nconstraint = "B.v - A.v <= 0.4"\n', "real.toml")
+        rc, report, stdout, stderr = self.check(os.path.join(DATA, "apfel.csv"), "-r", r, "--no-slider-check")
+        self.assertEqual(rc, 1, stdout + stderr)
+        local = [v for v in report["inputs"][0]["violations"] if v["kind"] != "gap"]
+        self.assertEqual([(v["requirement"], v["frames"]) for v in local], [("jaw peak", [398.945, 399.945])])
+        self.assertAlmostEqual(local[0]["measured"], 0.436989, places=6)
+        # A CP that is not there is bad requirements, naming it.
+        missing = self.reqs('[[requirement]]\nname = "x"\nscope = "local"\ncps = { A = "JawOpen@9" }\n'
+                            'constraint = "A.v <= 1"\n', "missing.toml")
+        rc, report, _, stderr = self.check(take, "-r", missing)
+        self.assertEqual(rc, 2)
+        self.assertIn("JawOpen", report["inputs"][0]["error"])
+
+    def test_expression_requirements_with_the_library(self):
+        facial = os.path.join(DATA, "facial.csv")
+        repertoire = os.path.join(SOURCE, "examples", "requirements", "repertoire.toml")
+        # The library beside the tool (the source tree's, for a build) is the default.
+        rc, report, stdout, stderr = self.check(facial, "-r", repertoire)
+        self.assertIn(rc, (0, 1), stdout + stderr)
+        self.assertGreater(report["inputs"][0]["checked"], 0)
+        rc2, report2, _, _ = self.check(facial, "-r", repertoire, "--expressions", os.path.join(SOURCE, "expressions"))
+        self.assertEqual((rc2, report2["inputs"][0]["violations"]), (rc, report["inputs"][0]["violations"]))
+        # A library without the expression the requirements name: bad requirements, said so.
+        lib = os.path.join(self.tmp, "lib")
+        os.mkdir(lib)
+        shutil.copy(os.path.join(SOURCE, "expressions", "smile.toml"), lib)
+        rc, report, _, stderr = self.check(facial, "-r", repertoire, "--expressions", lib)
+        self.assertEqual(rc, 2)
+        self.assertIn("blink", report["inputs"][0]["error"])
+        rc, _, _, stderr = self.check(facial, "-r", repertoire, "--expressions", self.path("none"))
+        self.assertEqual(rc, 2)
+        self.assertIn("--expressions " + self.path("none") + ": no such file or folder", stderr)
+
+    def test_no_sample_is_lost_at_any_frame_rate(self):
+        apfel = os.path.join(DATA, "apfel.csv")
+        for fps in ("24", "25", "30", "60"):
+            rc, report, _, _ = self.check(apfel, "-r", REQS, "--fps", fps)
+            entry = report["inputs"][0]
+            self.assertEqual(entry["keys"], 52 * 1891, fps)  # every tracked row is a key
+            self.assertEqual(entry["rows"], 1926)
+            # The out-of-range values are the same keys at every rate: 52 above the slider.
+            self.assertEqual(len([v for v in entry["violations"] if v["requirement"] == "slider range"]), 52, fps)
+        # Timecode drift: a row half a frame off keeps its own time.
+        take = self.write("drift.csv", HEADER + rows((0, 0.1, 0.1), (2, 0.1, 0.1), (3.1, 0.2, 0.1), (6, 0.1, 0.1)))
+        r = self.reqs('[[requirement]]\nname = "jaw"\nscope = "channel"\nchannel = "JawOpen"\n'
+                      'constraint = "v <= 0.15"\n')
+        rc, report, stdout, _ = self.check(take, "-r", r)
+        self.assertEqual(rc, 1, stdout)
+        self.assertEqual(report["inputs"][0]["keys"], 8)
+        self.assertEqual([v["frames"] for v in report["inputs"][0]["violations"]], [[2.55]])
+
+    def test_tracking_gaps_are_findings(self):
+        # 30 Hz samples, tracking lost for 1 s (30 rows) while the jaw opens: a gap, not a speed.
+        before = [(2 * i, 0.1, 0.1) for i in range(5)]
+        lost = [(10 + 2 * i, None) for i in range(30)]
+        after = [(70 + 2 * i, 0.9, 0.1) for i in range(5)]
+        take = self.write("gap.csv", HEADER + rows(*before, *lost, *after))
+        speed = ('[[requirement]]\nname = "jaw speed"\nscope = "channel"\nchannel = "JawOpen"\n'
+                 'constraint = "(v1 - v0) / (t1 - t0) in [-0.5/s, 0.5/s]"\n')
+        rc, report, stdout, stderr = self.check(take, "-r", self.reqs(speed))
+        self.assertEqual(rc, 1, stdout + stderr)
+        entry = report["inputs"][0]
+        (gap,) = entry["violations"]
+        self.assertEqual((gap["kind"], gap["requirement"], gap["frames"]), ("gap", "max gap", [5.0, 36.0]))
+        self.assertEqual(gap["measured"], 31.0)
+        self.assertAlmostEqual(gap["measured_seconds"], 31 / 30)
+        self.assertEqual(gap["allowed"], [0.0, 3.0])  # 100 ms at 30 fps
+        self.assertEqual(entry["across_gaps"], 1)
+        self.assertIn("frame 5-36  no keys for 31 frames (1.03 s), more than 3 frames (0.1 s)", stdout)
+        self.assertIn("1 rate constraint across tracking gaps not evaluated", stdout)
+        # The requirement file sets the threshold: a 2 s gap is allowed, and the jump is a speed again.
+        rc, report, _, _ = self.check(take, "-r", self.reqs('max_gap = "2s"\n' + speed, "g.toml"))
+        self.assertEqual(rc, 1)
+        (v,) = report["inputs"][0]["violations"]
+        self.assertEqual((v["requirement"], v["frames"]), ("jaw speed", [5.0, 36.0]))
+        self.assertEqual(report["inputs"][0]["max_gap"], 60.0)
+        # The real capture with lost tracking.
+        rc, report, stdout, _ = self.check(os.path.join(DATA, "apfel.csv"), "-r", REQS)
+        gaps = [v for v in report["inputs"][0]["violations"] if v["kind"] == "gap"]
+        self.assertEqual([rounded(g["frames"]) for g in gaps], APFEL_GAPS)
+        self.assertIn("max gap (tracking gaps) [physical, general]: 7 violations in the take (7)", stdout)
+
+    def test_empty_requirement_set_is_an_error_unless_allowed(self):
+        empty = self.reqs('set = "nothing"\n')
+        take = os.path.join(DATA, "facial.csv")
+        rc, report, stdout, stderr = self.check(take, "-r", empty)
+        self.assertEqual(rc, 2, stdout)
+        self.assertIn("the requirement set is empty", stderr)
+        rc, report, stdout, _ = self.check(take, "-r", empty, "--allow-empty", "--no-slider-check")
+        self.assertEqual(rc, 0, stdout)
+        self.assertEqual(report["inputs"][0]["checked"], 0)
+
+    def test_outputs_that_are_inputs_are_refused(self):
+        take = self.write("t.csv", HEADER + rows((0, 0.1, 0.2), (2, 0.2, 0.2)))
+        r = self.reqs('[[requirement]]\nname = "jaw"\nconstraint = "v in [0, 1]"\n')
+        for target in (take, r, os.path.join(self.tmp, ".", "t.csv")):
+            with open(take, "rb") as f:
+                before = f.read()
+            rc, stdout, stderr = run(take, "-r", r, "--json", target)
+            self.assertEqual(rc, 2)
+            self.assertIn("is one of the files being read", stderr)
+            with open(take, "rb") as f:
+                self.assertEqual(f.read(), before)
+
+    def test_no_slider_check(self):
+        facial = os.path.join(DATA, "facial.csv")
+        rc, report, _, _ = self.check(facial, "-r", REQS, "--no-slider-check")
+        self.assertEqual(rc, 0)
+        self.assertEqual(report["inputs"][0]["violations"], [])
+        # Beside a value range on the same keys, a key is reported once (by the requirement).
+        r = self.reqs('[[requirement]]\nname = "range"\nconstraint = "v in [0, 1]"\n')
+        rc, report, _, _ = self.check(facial, "-r", r)
+        self.assertEqual(counts(report["inputs"][0]["violations"]), {"range": 9})
+
+    def test_undefined_constants_are_parse_errors(self):
+        take = self.write("t.csv", HEADER + rows((0, 0.1, 0.2), (2, 0.2, 0.2)))
+        for constraint, column in (("v / 0 <= 1", 19), ("(v1 - v0) / (t1 - t1) in [-1, 1]", 31)):
+            r = self.reqs('[[requirement]]\nname = "x"\nconstraint = "%s"\n' % constraint)
+            rc, _, stderr = run(take, "-r", r)
+            self.assertEqual(rc, 2)
+            self.assertIn("r.toml:3:%d: division by zero" % column, stderr)
+
+    def test_during_counts_from_the_first_row(self):
+        # Frames 1-5; "the first 0.1 s" is frames 1 to 4 (3 frames after the first).
+        take = self.write("t.csv", HEADER + rows((0, 0.1, 0.1), (2, 0.1, 0.1), (4, 0.1, 0.1), (6, 0.9, 0.1),
+                                                 (8, 0.9, 0.1)))
+        r = self.reqs('[[requirement]]\nname = "calm start"\nscope = "channel"\nchannel = "JawOpen"\n'
+                      'during = ["0s", "100ms"]\nconstraint = "v <= 0.5"\n')
+        rc, report, stdout, _ = self.check(take, "-r", r)
+        self.assertEqual(rc, 1, stdout)
+        self.assertEqual([v["frames"] for v in report["inputs"][0]["violations"]], [[4.0]])
+        # Frames are frames: during = [1, 3] leaves frame 4 out.
+        r = self.reqs('[[requirement]]\nname = "calm start"\nscope = "channel"\nchannel = "JawOpen"\n'
+                      'during = [1, 3]\nconstraint = "v <= 0.5"\n', "frames.toml")
+        rc, report, stdout, _ = self.check(take, "-r", r)
+        self.assertEqual(rc, 0, stdout)
+
+    def test_json_carries_units(self):
+        rc, report, _, _ = self.check(os.path.join(DATA, "apfel.csv"), "-r", REQS)
+        entry = report["inputs"][0]
+        self.assertIn("speed", entry["units"])
+        jaw = [v for v in entry["violations"] if v["requirement"] == "jaw speed"][0]
+        self.assertEqual(jaw["unit"], "per frame")
+        self.assertAlmostEqual(jaw["measured_per_second"], jaw["measured"] * 30)
+        self.assertEqual(jaw["allowed_per_second"], [-12.0, 12.0])
+
 
 class BpyBlendTests(BlendTests):
     """BlendTests with a bpy build's launcher as $MIEN_BLENDER (check_tests.cmake), leaving out

@@ -25,7 +25,7 @@ REQS = os.path.join(SOURCE, "examples", "requirements", "livelinkface-take.toml"
 CHECK = os.environ.get("MIEN_CHECK", "mien-check")
 
 # What the example requirements find in the real captures (tests/check/test_mien_check.py).
-APFEL = {"slider range": 52, "jaw range": 8, "jaw speed": 1, "smile timing": 1, "blink symmetry": 1, "smile symmetry": 2}
+APFEL = {"slider range": 52, "jaw range": 8, "max gap": 7, "jaw speed": 1, "smile timing": 1, "blink symmetry": 1, "smile symmetry": 2}
 
 
 def run(*args):
@@ -89,9 +89,9 @@ class Batch(unittest.TestCase):
         self.assertEqual(len(lines), 4, out)
         self.assertRegex(lines[0], r"sh010/facial_a\.csv: 52 channels, 6240 keys, \d+ constraints checked: PASS$")
         self.assertRegex(lines[1], r"sh010/facial_b\.csv: 52 channels, 3120 keys, \d+ constraints checked: PASS$")
-        self.assertRegex(lines[2], r"sh020/apfel\.csv: 52 channels, \d+ keys, \d+ constraints checked: 65 violations "
-                                   r"\(slider range 52, jaw range 8, smile symmetry 2, ")
-        self.assertEqual(lines[3], "3 inputs: 2 pass, 1 with violations (65 in all), 0 bad")
+        self.assertRegex(lines[2], r"sh020/apfel\.csv: 52 channels, \d+ keys, \d+ constraints checked: 72 violations "
+                                   r"\(slider range 52, jaw range 8, max gap 7, smile symmetry 2, ")
+        self.assertEqual(lines[3], "3 inputs: 2 pass, 1 with violations (72 in all), 0 bad")
         with open(self.path("r.json"), encoding="utf-8") as f:
             report = json.load(f)
         self.assertEqual([os.path.basename(i["input"]) for i in report["inputs"]], ["facial_a.csv", "facial_b.csv", "apfel.csv"])
@@ -143,7 +143,7 @@ class Batch(unittest.TestCase):
             self.assertEqual(set(cases(suite).values()), {"pass"})
         apfel = cases(suites[2])
         self.assertEqual({n for n, r in apfel.items() if r == "failure"}, set(APFEL))
-        self.assertEqual(len(apfel), len(names) + 1)
+        self.assertEqual(len(apfel), len(names) + 2)  # and the built-in slider range and max gap
         self.assertEqual(cases(suites[3]), {"read and check": "error"})
         # The counts CI shows are the counts of the cases.
         for suite in suites:
@@ -155,7 +155,7 @@ class Batch(unittest.TestCase):
         # A failure's message counts the records and its text lists them.
         (jaw,) = [c for c in suites[2] if c.name == "jaw range"]
         self.assertEqual(jaw.classname, os.path.join(takes, "sh020", "apfel.csv"))
-        self.assertTrue(jaw.result[0].message.startswith("8 violations in JawOpen (8); first: frame 887  JawOpen  value"))
+        self.assertRegex(jaw.result[0].message, r"^8 violations in JawOpen \(8\); first: frame 88[67][.\d]*  JawOpen  value")
         self.assertEqual(len([l for l in jaw.result[0].text.splitlines() if l.startswith("frame ")]), 8)
 
     def test_junit_names_survive_markup_and_bytes_that_are_not_utf8(self):
@@ -168,7 +168,7 @@ class Batch(unittest.TestCase):
         self.assertEqual(rc, 1, err)
         (suite,) = list(junitparser.JUnitXml.fromfile(self.path("odd.xml")))
         self.assertTrue(suite.name.endswith("take_\\xE9.csv"), suite.name)
-        self.assertEqual(list(cases(suite)), ["jaw <range> & \"co\" 'x'", "slider range"])
+        self.assertEqual(list(cases(suite)), ["jaw <range> & \"co\" 'x'", "slider range", "max gap"])
         self.assertEqual(cases(suite)["jaw <range> & \"co\" 'x'"], "failure")
 
     def test_bad_batches_are_refused_before_anything_is_checked(self):
@@ -230,7 +230,7 @@ class FarmModes(unittest.TestCase):
         self.assertRegex(out, r"good\.csv: 52 channels, 3120 keys, \d+ constraints checked: PASS\n1 inputs: 1 pass")
         rc, out, _ = run("--gate", self.path("good.json"), self.path("findings.json"), "--junit", self.path("job.xml"))
         self.assertEqual(rc, 1)
-        self.assertIn("2 inputs: 1 pass, 1 with violations (65 in all), 0 bad", out)
+        self.assertIn("2 inputs: 1 pass, 1 with violations (72 in all), 0 bad", out)
         suites = list(junitparser.JUnitXml.fromfile(self.path("job.xml")))
         self.assertEqual([os.path.basename(s.name) for s in suites], ["good.csv", "findings.csv"])
         # A report that is missing (its task never ran) or is not a report is a bad input.

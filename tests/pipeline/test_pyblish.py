@@ -93,7 +93,7 @@ class OutsideBlender(unittest.TestCase):
         message = str(result["error"])
         self.assertIn(take + " violates its requirements", message)
         self.assertIn("jaw speed", message)
-        self.assertIn("frame 399-400  JawOpen  speed 0.436989/frame not in [-0.4, 0.4]/frame", message)
+        self.assertIn("frame 398.945-399.945  JawOpen  speed 0.436989/frame not in [-0.4, 0.4]/frame", message)
         self.assertEqual(instance.data["mienReport"]["exit"], 1)
         self.assertEqual(EXTRACTED, [], "pyblish stops before extraction when validation failed")
 

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,9 @@ struct LoadedText {
     // Per local requirement of the text, in file order: the CPs it was bound to (in the order
     // of its 'cps' names); empty if it was not bound (its CPs were gone when restoring).
     std::vector<std::vector<CpId>> local_cps;
+    // The file's `max_gap` (frames): the longest stretch a checked take may go without keys.
+    std::optional<double> max_gap;
+    int max_gap_line = 0;
 };
 
 // How a restored text binds its local requirements: to the CPs saved with the state (they
@@ -114,6 +118,9 @@ struct RequirementsState {
     std::vector<ExpressionAction> actions;
     int64_t next_action = 1;
     std::vector<LocalConstraint> locals;
+    // The frame at which times written in seconds count from (`during`, "channel@2s"): a checked
+    // take's first frame. Frames ("48", "48f") are frames as shown whatever the origin.
+    double time_origin = 0;
 
     LoadedText* find_text(const std::string& origin);
     ExpressionAction* find_action(int64_t id);
