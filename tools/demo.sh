@@ -53,12 +53,13 @@ mkdir -p "$out"
 
 mien_check="$MIEN_BUILD_DIR/native/tools/mien-check"
 if [ -x "$mien_check" ]; then
-  # The pipeline command on the saved scene. repertoire.toml is left out: its expression-scope
-  # requirement needs the expression library, which mien-check does not load.
+  # The pipeline command on the saved scene, with the expression library for repertoire.toml's
+  # expression-scope requirement.
   mien_log "mien-check on the saved scene (exit 0: every requirement holds)"
   "$mien_check" "$out/mien_demo.blend" --blender "$blender" \
     -r "$MIEN_ROOT/examples/requirements/arkit-physical.toml" \
     -r "$MIEN_ROOT/examples/requirements/storyboard.toml" \
+    -r "$MIEN_ROOT/examples/requirements/repertoire.toml" --expressions "$MIEN_ROOT/expressions" \
     --json "$out/mien-check.json" | tee "$out/mien-check.txt"
 fi
 
