@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """The same drag on the same constraint system in kiwisolver (Cassowary) and in libmien, both
-driven from Python (issue 2's comparison).
+driven from Python: what an add-on built on a general linear solver would pay per drag.
 
 The system is native/bench/arkit.hpp's take: 52 ARKit channels with N keys each, 3 frames
 apart, smooth values; requirements: keys ordered at least one frame apart, values in [0, 1],

@@ -218,11 +218,11 @@ Edit::Outcome Edit::search_from(const std::vector<int64_t>& times, const std::ve
                                      : model_.options().search_budget;
     request.order = free_vars_;
     request.preferred = preferred_;
-    return take(search_exactly(model_, store_, propagator_, request, set_vars_,
+    return adopt_search(search_exactly(model_, store_, propagator_, request, set_vars_,
                                [this](VarId v) { return is_set(v); }));
 }
 
-Edit::Outcome Edit::take(ExactSearch&& found) {
+Edit::Outcome Edit::adopt_search(ExactSearch&& found) {
     search_gave_up_ = found.solved.status == SolveStatus::GaveUp;
     if (found.solved.status != SolveStatus::Solved) {
         store_.undo(base_mark_);
@@ -272,7 +272,7 @@ bool Edit::update(std::span<const double> times, std::span<const double> values,
     }
     if (!grab_ok_) return false;
     // On failure the edit keeps its previous result (a repaired one, or none); conflict_ says
-    // why: explain() where no repair exists on the grid, take() where none holds exactly.
+    // why: explain() where no repair exists on the grid, adopt_search() where none holds exactly.
     Outcome outcome = try_positions(target_t, target_v);
     // The band is the grid's view of the blocking variables: next to one whose exact value lies
     // between grid points, its exact edge can be a step or two inside. A CP clamped to the edge
@@ -433,7 +433,7 @@ bool Edit::repair_all_free() {
         request.preferred.push_back(model_.var(v).value);
     }
     // nothing is set here: the grabbed CPs are searched for as well
-    const Outcome outcome = take(search_exactly(model_, store_, propagator_, request, {}, [](VarId) { return false; }));
+    const Outcome outcome = adopt_search(search_exactly(model_, store_, propagator_, request, {}, [](VarId) { return false; }));
     if (outcome == Outcome::NoRepair) {
         std::vector<int64_t> t, v;
         for (CpId id : grabbed_) {

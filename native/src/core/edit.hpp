@@ -90,7 +90,7 @@ private:
     void explain(const std::vector<int64_t>& times, const std::vector<int64_t>& values, bool at_grab);
     bool is_set(VarId v) const;
     bool moves(VarId v, int64_t value) const;  // does the result's `value` for v change v?
-    Outcome take(ExactSearch&& found);  // a search's result becomes the edit's, or not
+    Outcome adopt_search(ExactSearch&& found);  // a search's result becomes the edit's, or not
 
     Model& model_;
     std::vector<CpId> grabbed_;
