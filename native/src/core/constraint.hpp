@@ -69,6 +69,25 @@ struct ConstraintCore {
     // (the model completes those when it adds the constraint).
     static ConstraintCore of(const Constraint& c);
 
+    // The core of a live constraint as propagation on grids reads it: alive, its time slots
+    // marked, and a range or a difference of two variables on one grid read on grid indices.
+    // is_time(v) says whether variable v is a time, grid_of(v) gives its grid.
+    template <class IsTime, class GridOf>
+    static ConstraintCore on_grids(const Constraint& c, IsTime&& is_time, GridOf&& grid_of) {
+        ConstraintCore core = of(c);
+        core.flags |= kAlive;
+        for (int i = 0; i < c.arity; ++i)
+            if (is_time(c.vars[i])) core.time_slots |= static_cast<uint8_t>(1u << i);
+        const bool same_grid = c.arity == 2 && c.vars[0] != c.vars[1] && is_time(c.vars[0]) == is_time(c.vars[1]);
+        if (c.kind == ConstraintKind::Range || (c.kind == ConstraintKind::Difference && same_grid)) {
+            const Grid& g = grid_of(c.vars[0]);
+            core.flags |= kOnGrid;
+            core.lo = static_cast<double>(g.ceil_index(c.allowed.lo));
+            core.hi = static_cast<double>(g.floor_index(c.allowed.hi));
+        }
+        return core;
+    }
+
     bool alive() const { return flags & kAlive; }
     bool on_grid() const { return flags & kOnGrid; }
     bool unary_on_grid() const { return on_grid() && arity == 1; }

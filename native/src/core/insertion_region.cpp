@@ -111,17 +111,9 @@ private:
         return local;
     }
     void add_constraint(Constraint c) {
-        ConstraintCore core = ConstraintCore::of(c);
-        core.flags |= ConstraintCore::kAlive;
-        for (int i = 0; i < c.arity; ++i)
-            if (vars_[c.vars[i]].kind == VarKind::Time) core.time_slots |= static_cast<uint8_t>(1u << i);
-        const bool same_grid = c.arity == 2 && c.vars[0] != c.vars[1] && vars_[c.vars[0]].kind == vars_[c.vars[1]].kind;
-        if (c.kind == ConstraintKind::Range || (c.kind == ConstraintKind::Difference && same_grid)) {
-            const Grid& g = model_.grid(vars_[c.vars[0]].kind);
-            core.flags |= ConstraintCore::kOnGrid;
-            core.lo = static_cast<double>(g.ceil_index(c.allowed.lo));
-            core.hi = static_cast<double>(g.floor_index(c.allowed.hi));
-        }
+        const ConstraintCore core = ConstraintCore::on_grids(
+            c, [&](VarId v) { return vars_[v].kind == VarKind::Time; },
+            [&](VarId v) -> const Grid& { return model_.grid(vars_[v].kind); });
         constraints_.push_back({std::move(c), core});
     }
 

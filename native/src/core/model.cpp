@@ -506,17 +506,8 @@ ConstraintId Model::add_constraint(const Constraint& c) {
              fmt::format("constraint interval [{}, {}] is empty or not a number", c.allowed.lo, c.allowed.hi));
     if (c.kind == ConstraintKind::General && (!c.expr || c.expr->slot_count() > c.arity))
         fail(MIEN_ERROR_INVALID_ARGUMENT, "an expression constraint needs an expression over its variables");
-    ConstraintCore core = ConstraintCore::of(c);
-    core.flags |= ConstraintCore::kAlive;
-    for (int i = 0; i < c.arity; ++i)
-        if (vars_[c.vars[i]].kind == VarKind::Time) core.time_slots |= static_cast<uint8_t>(1u << i);
-    const bool same_grid = c.arity == 2 && c.vars[0] != c.vars[1] && vars_[c.vars[0]].kind == vars_[c.vars[1]].kind;
-    if (c.kind == ConstraintKind::Range || (c.kind == ConstraintKind::Difference && same_grid)) {
-        const Grid& g = grid_of(c.vars[0]);
-        core.flags |= ConstraintCore::kOnGrid;
-        core.lo = static_cast<double>(g.ceil_index(c.allowed.lo));
-        core.hi = static_cast<double>(g.floor_index(c.allowed.hi));
-    }
+    const ConstraintCore core = ConstraintCore::on_grids(
+        c, [&](VarId v) { return vars_[v].kind == VarKind::Time; }, [&](VarId v) -> const Grid& { return grid_of(v); });
     ConstraintId id;
     if (!free_constraint_ids_.empty()) {
         id = free_constraint_ids_.back();
