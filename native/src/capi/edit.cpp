@@ -44,7 +44,7 @@ MIEN_API mien_status mien_drag_begin(mien_model* model, const mien_cp_id* cps, i
         MIEN_REQUIRE(out, "out is NULL");
         *out = nullptr;
         Model& m = model_of(model);
-        auto edit = std::make_unique<Edit>(m, cp_list(cps, n), policy_of(policy));
+        auto edit = std::make_unique<Edit>(m, cp_list(cps, n), policy_of(policy), Bands::Shaved);
         if (!edit->grab_ok()) conflict_failure(model, edit->conflict());
         auto* handle = new mien_edit;
         handle->owner = model;
@@ -153,7 +153,7 @@ MIEN_API mien_status mien_change(mien_model* model, const mien_cp_id* cps, const
     return transactional(model, [&] {
         Model& m = model_of(model);
         MIEN_REQUIRE(times && values, "times or values is NULL");
-        Edit e(m, cp_list(cps, n), policy_of(policy));
+        Edit e(m, cp_list(cps, n), policy_of(policy), Bands::Shaved);
         if (!e.grab_ok()) conflict_failure(model, e.conflict());
         if (!e.update(std::span<const double>(times, static_cast<size_t>(n)),
                       std::span<const double>(values, static_cast<size_t>(n)), false, nullptr))

@@ -16,7 +16,7 @@ namespace mien {
 
 Edit::Edit(Model& model) : model_(model), store_(model, DomainStore::Default::Current), propagator_(model) {}
 
-Edit::Edit(Model& model, std::vector<CpId> grabbed, BlockingPolicy policy) : Edit(model) {
+Edit::Edit(Model& model, std::vector<CpId> grabbed, BlockingPolicy policy, Bands bands) : Edit(model) {
     if (grabbed.empty()) fail(MIEN_ERROR_INVALID_ARGUMENT, "no control point to grab");
     std::unordered_set<CpId> unique;
     for (CpId id : grabbed) {
@@ -49,8 +49,10 @@ Edit::Edit(Model& model, std::vector<CpId> grabbed, BlockingPolicy policy) : Edi
         explain(t, v, true);
         return;
     }
-    shave_bands();
-    base_mark_ = store_.mark();
+    if (bands == Bands::Shaved) {
+        shave_bands();
+        base_mark_ = store_.mark();
+    }
     for (size_t i = 0; i < grabbed_.size(); ++i) {
         const ControlPoint& p = model.cp(grabbed_[i]);
         bands_[i] = {store_.interval(p.time_var), store_.interval(p.value_var)};

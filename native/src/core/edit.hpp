@@ -29,6 +29,10 @@ struct Band {
     Interval time, value;
 };
 
+// How exact the grabbed keys' bands are: as propagation leaves them, or with their ends shaved
+// (probed by bisection: what a person dragging sees; a few dozen propagations more at the grab).
+enum class Bands : uint8_t { Propagated, Shaved };
+
 struct CpChange {
     CpId cp;
     double time, value;
@@ -47,7 +51,7 @@ public:
     // compute each grabbed CP's band. Throws Error(INVALID_ARGUMENT / NOT_FOUND) on bad CPs.
     // If the blocking variables leave no room at all (the animation around the CPs already
     // violates requirements), grab_ok() is false and conflict() explains.
-    Edit(Model& model, std::vector<CpId> grabbed, BlockingPolicy policy);
+    Edit(Model& model, std::vector<CpId> grabbed, BlockingPolicy policy, Bands bands = Bands::Propagated);
     bool grab_ok() const { return grab_ok_; }
 
     const std::vector<CpId>& grabbed() const { return grabbed_; }

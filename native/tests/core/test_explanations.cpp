@@ -158,7 +158,7 @@ TEST(Bands, AreShavedWherePropagationAloneLeavesThemWide) {
     m.add_requirement(info, t);
     fixed(m, "smile ratio", {r, l}, ConstraintKind::Ratio, {V(0), V(1)}, {1, 1});
 
-    Edit edit(m, {l}, {0, 0});
+    Edit edit(m, {l}, {0, 0}, Bands::Shaved);
     ASSERT_TRUE(edit.grab_ok());
     EXPECT_NEAR(edit.bands()[0].value.lo, 0.5, 1e-4);
     EXPECT_NEAR(edit.bands()[0].value.hi, 0.5, 1e-4);
