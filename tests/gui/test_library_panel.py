@@ -103,7 +103,9 @@ def scenario(res):
     readings = [words_text(common.ocr_words(shot, *rect, scale=scale)) for scale in (3, 4, 5)]
     for popup in readings:
         print("popup B:", popup, flush=True)
-    missing = [n for n in ["Report: Error", "could not be loaded", "ABI version 999",
+    # "not be loaded", not "could not ...": on some paths tesseract misreads "could" at every
+    # enlargement, the words that say what failed are read reliably
+    missing = [n for n in ["Report: Error", "not be loaded", "ABI version 999",
                            "says how to fix it"]
                if all(has_all(popup, [n]) for popup in readings)]
     res.check(not missing, "B: Reload Library reports the error at the mouse (missing %s in %r)"
