@@ -78,6 +78,15 @@ struct PolicyWords {
     std::vector<std::string> advice;  // what to try, most helpful first
 };
 
+// "a", "a or b", "a, b or c" (with conjunction " or ").
+std::string join_words(const std::vector<std::string>& items, const char* conjunction) {
+    std::string out;
+    for (size_t i = 0; i < items.size(); ++i) out += (i == 0 ? "" : i + 1 == items.size() ? conjunction : ", ") + items[i];
+    return out;
+}
+
+std::string join_advice(const std::vector<std::string>& items) { return join_words(items, " or "); }
+
 PolicyWords describe_policy(const BlockingPolicy& policy) {
     PolicyWords w;
     std::vector<std::string> kept;
@@ -97,14 +106,8 @@ PolicyWords describe_policy(const BlockingPolicy& policy) {
         kept.push_back("every other key's value");
         w.advice.push_back("switching off Keep Values");
     }
-    for (size_t i = 0; i < kept.size(); ++i) w.kept += (i == 0 ? "" : i + 1 == kept.size() ? " and " : ", ") + kept[i];
+    w.kept = join_words(kept, " and ");
     return w;
-}
-
-std::string join_advice(const std::vector<std::string>& items) {
-    std::string out;
-    for (size_t i = 0; i < items.size(); ++i) out += (i == 0 ? "" : i + 1 == items.size() ? " or " : ", ") + items[i];
-    return out;
 }
 
 }  // namespace
