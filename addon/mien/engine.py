@@ -52,6 +52,11 @@ BLOCK_LOCAL = 1 << 0
 BLOCK_LEFT_TO_RIGHT = 1 << 1
 BLOCK_KEEP_TIMING = 1 << 2
 BLOCK_KEEP_VALUES = 1 << 3
+BLOCK_KEEP_VIOLATIONS = 1 << 4  # repair what the edit breaks, not what was broken before
+
+# mien_cp_requirements
+BINDING_ANY = 0
+BINDING_VIOLATED = 1
 
 # variable status
 VAR_SET = 0
@@ -144,6 +149,7 @@ _SIGNATURES = {
     "mien_channel_set_cps": (c_int32, [_P, c_int32, _pd, _pd, c_int32, _pi64]),
     "mien_cp_channel": (c_int32, [_P, c_int64, _pi32]),
     "mien_cp_get": (c_int32, [_P, c_int64, _pd, _pd]),
+    "mien_cp_requirements": (c_int32, [_P, _pi64, c_int32, c_int32, _pi64, c_int32, _pi32]),
     "mien_model_propagate": (c_int32, [_P]),
     "mien_channel_get_feasible": (c_int32, [_P, c_int32, _pd, _pd, _pd, _pd, c_int32]),
     "mien_drag_begin": (c_int32, [_P, _pi64, c_int32, POINTER(BlockingPolicy), POINTER(_P)]),
@@ -405,6 +411,20 @@ class Model:
         t, v = c_double(), c_double()
         self._check("mien_cp_get", self._lib.mien_cp_get(self._h, cp, byref(t), byref(v)))
         return t.value, v.value
+
+    def cp_requirements(self, cps, violated=False):
+        """Ids of the posed requirements binding any of the CPs (violated: only those broken
+        there now), ascending."""
+        cps = list(cps)
+        arr = (c_int64 * max(len(cps), 1))(*cps)
+        which = BINDING_VIOLATED if violated else BINDING_ANY
+        n = c_int32()
+        self._check("mien_cp_requirements", self._lib.mien_cp_requirements(
+            self._h, arr, len(cps), which, None, 0, byref(n)))
+        out = (c_int64 * max(n.value, 1))()
+        self._check("mien_cp_requirements", self._lib.mien_cp_requirements(
+            self._h, arr, len(cps), which, out, n.value, byref(n)))
+        return list(out[:n.value])
 
     # ---- feasibility ----
     def propagate(self):

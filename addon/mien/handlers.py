@@ -32,6 +32,14 @@ def _clear_status():
     return None
 
 
+def show_notice(s):
+    """The status bar line of what the last repair did that was not asked for, once."""
+    if s.notice:
+        set_status(s.notice, seconds=10.0)
+        print(s.notice)
+        s.notice = ""
+
+
 def _poll_pending():
     """Timer while an edit is pending: commit it once its transform has been confirmed."""
     busy = False
@@ -39,6 +47,7 @@ def _poll_pending():
         try:
             if s.poll_transform_end():
                 busy = True
+            show_notice(s)
         except (engine.MienError, ReferenceError, RuntimeError) as e:
             # its curves or Key are gone; the timer goes on for the other sessions
             print("Mien: the edit in progress could not be finished: %s" % e)
@@ -79,6 +88,7 @@ def on_depsgraph_update(scene, depsgraph):
     if s.status and s.status != status_before and "no acceptable" in s.status:
         set_status(s.status)
         print(s.status)
+    show_notice(s)
     if s.status != status_before:
         _store_conflict(s_props, s.conflict)
 

@@ -137,3 +137,22 @@ def is_sorted_times(co):
 def f32(x):
     """Round a double to the nearest float32, as Blender stores key coordinates."""
     return array.array("f", [x])[0]
+
+
+def beyond_neighbours(changed, grabbed, channel_of, keys_of):
+    """{channel index: [CP, ...]} of the changed CPs that are neither grabbed nor next to a
+    grabbed CP in its channel: what a repair moved that the animator may not expect.
+    channel_of: {CP: channel index}; keys_of(i): (CP ids in array order, {CP: slot})."""
+    near = set(grabbed)
+    for i in {channel_of[cp] for cp in grabbed if cp in channel_of}:
+        ids, slot = keys_of(i)
+        for cp in grabbed:
+            j = slot.get(cp)
+            if j is None:
+                continue
+            near.update(ids[max(0, j - 1):j + 2])
+    out = {}
+    for cp in changed:
+        if cp not in near and cp in channel_of:
+            out.setdefault(channel_of[cp], []).append(cp)
+    return out

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Graph Editor overlay (paper 3.6): the feasible time and value band of each grabbed or selected
-key, keys coloured by status (set, blocking, frozen, free), and where a new key may be inserted
-on the active channel (paper Figure 8). Drawn in (frame, value) coordinates (POST_VIEW)."""
+key, keys marked by status (key_status.py: the fill is the value's status, the ring the time's),
+and where a new key may be inserted on the active channel (paper Figure 8). Drawn in (frame,
+value) coordinates (POST_VIEW); the legend of the markers in pixels (POST_PIXEL)."""
 
 import bisect
 import math
@@ -11,14 +12,8 @@ import bpy
 import gpu
 from gpu_extras.batch import batch_for_shader
 
-from . import compat, engine, sessions
+from . import compat, engine, key_status, sessions
 
-STATUS_COLORS = {
-    engine.VAR_SET: (1.0, 0.85, 0.2, 1.0),       # set: yellow
-    engine.VAR_BLOCKING: (0.95, 0.25, 0.25, 1.0),  # blocking: red
-    engine.VAR_FROZEN: (0.35, 0.55, 1.0, 1.0),     # frozen: blue
-    engine.VAR_FREE: (0.3, 0.95, 0.4, 1.0),        # free: green
-}
 BAND_COLOR = (1.0, 0.6, 0.1, 0.9)
 BOX_COLOR = (1.0, 0.6, 0.1, 0.10)
 REGION_COLOR = (0.25, 0.75, 1.0, 0.30)
@@ -30,9 +25,10 @@ REGION_BLOCK = 64  # frames: the asked range is padded and snapped to these, so 
 MAX_BLOCKING_POINTS = 4000  # keys drawn as blocking per redraw (visible part of grabbed channels)
 
 _handle = None
+_legend_handle = None
 _cache = {"sel": None, "bands": None, "statuses": None,
           "region_key": None, "region_model": None, "region_span": None, "region": None,
-          "region_status": ""}
+          "region_status": "", "region_note": "", "legend": None}
 
 
 def _draw(kind, coords, color, size=1.0):
@@ -121,6 +117,7 @@ def _insertion_region(s, context):
     key = (s.version, idx, s.channels[idx].cid)
     span = _cache["region_span"]
     if model is s.model and _cache["region_key"] == key and span[0] <= t0 and t1 <= span[1]:
+        _cache["region_status"] = _cache["region_note"]
         return _cache["region"]
     pad = min((t1 - t0) // 2, (MAX_REGION_FRAMES - (t1 - t0)) // 2)
     q0 = (t0 - pad) // REGION_BLOCK * REGION_BLOCK
@@ -137,7 +134,20 @@ def _insertion_region(s, context):
     except engine.MienError as e:
         _cache["region"] = []
         _cache["region_status"] = "Insertion region: %s" % e.message
+    if not _cache["region_status"]:
+        _cache["region_status"] = empty_region_note(_cache["region"], s.channels[idx].name)
+    _cache["region_note"] = _cache["region_status"]
     return _cache["region"]
+
+
+def empty_region_note(region, channel):
+    """Why an insertion region draws nothing ('' when it draws something)."""
+    if not region:
+        return "Insertion region: every visible frame of %s holds a key already" % channel
+    if all(lo > hi for _t, lo, hi in region):
+        return ("Insertion region: no key can be added to %s in view without breaking the "
+                "posed requirements" % channel)
+    return ""
 
 
 def insertion_status():
@@ -191,6 +201,63 @@ def blocking_points(s, grabbed, statuses, t0, t1, width_px=1000):
     return pts
 
 
+def key_markers(s, grabbed, statuses, t0, t1, width_px=1000):
+    """[(ring status, fill status, t, v)] of the keys the overlay marks (key_status.marker):
+    the keys the edit lists, where they are shown now, and the blocking keys around them."""
+    out = []
+    if grabbed:
+        for t, v in blocking_points(s, grabbed, statuses, t0, t1, width_px):
+            out.append((key_status.BLOCKING, key_status.BLOCKING, t, v))
+    p = s.pending
+    for cp, (ts, vs) in statuses.items():
+        if cp not in s.cp_channel:
+            continue
+        good = s.channel_of_cp(cp).good.pos(cp)
+        now = (p.result.get(cp) if p is not None else None) or good
+        ring, fill = key_status.marker(ts, vs, *key_status.moved(good, now))
+        out.append((ring, fill, now[0], now[1]))
+    return out
+
+
+def marker_sizes(s, grabbed, t0, t1, frames_per_pixel):
+    """Ring and fill diameters for the densest visible channel holding a marked key."""
+    ring, fill = key_status.RING_MAX, key_status.RING_MAX - key_status.FILL_INSET
+    for i in sorted({s.cp_channel[cp] for cp, _t, _v in grabbed if cp in s.cp_channel}):
+        ch = s.channels[i]
+        shown = ch.shown if ch.shown is not None else ch.good
+        if shown is None:
+            continue
+        times = shown.co[0::2]
+        lo, hi = bisect.bisect_left(times, t0), bisect.bisect_right(times, t1)
+        r, f = key_status.marker_sizes(times[lo:hi], frames_per_pixel)
+        ring, fill = min(ring, r), min(fill, f)
+    return ring, fill
+
+
+def status_color(status):
+    """The legend's colour of a status (the user may have changed it in the panel)."""
+    legend = getattr(bpy.context.window_manager, "mien_legend", None)
+    if legend is not None:
+        return tuple(getattr(legend, key_status.NAMES[status].lower()))
+    return key_status.DEFAULT_COLORS[status]
+
+
+def _draw_markers(s, grabbed, statuses, region, px):
+    t0, t1 = _visible_frames(region)
+    marks = key_markers(s, grabbed, statuses, t0, t1, region.width)
+    if not marks:
+        return
+    ring, fill = marker_sizes(s, grabbed, t0, t1, px)
+    _cache["legend"] = ({r for r, _f, _t, _v in marks} | {f for _r, f, _t, _v in marks},
+                        any(r != f for r, f, _t, _v in marks))
+    for status, _label, _meaning in reversed(key_status.LEGEND):
+        color = status_color(status)
+        _draw('POINTS', [(t, v) for r, _f, t, v in marks if r == status], color, ring)
+    for status, _label, _meaning in reversed(key_status.LEGEND):
+        color = status_color(status)
+        _draw('POINTS', [(t, v) for _r, f, t, v in marks if f == status], color, fill)
+
+
 def draw_callback():
     context = bpy.context
     scene = context.scene
@@ -202,6 +269,7 @@ def draw_callback():
     s = sessions.get_session(context, create=False)
     if s is None:
         return
+    _cache["legend"] = None
     try:
         s.resolve()
         gpu.state.blend_set('ALPHA')
@@ -233,22 +301,7 @@ def draw_callback():
                           (t - ht, vmin), (t + ht, vmin), (t - ht, vmax), (t + ht, vmax)]
             _draw('TRIS', boxes, BOX_COLOR)
             _draw('LINES', lines, BAND_COLOR, 2.0)
-            by_status = {}
-            if grabbed:
-                t0, t1 = _visible_frames(region)
-                by_status[engine.VAR_BLOCKING] = blocking_points(s, grabbed, statuses, t0, t1,
-                                                                 region.width)
-            for cp, (ts, vs) in statuses.items():
-                if cp not in s.cp_channel:
-                    continue
-                st = min(ts, vs)  # set beats blocking beats frozen beats free
-                if s.pending is not None:
-                    t, v = s.pending.result.get(cp) or s.channel_of_cp(cp).good.pos(cp)
-                else:
-                    t, v = s.channel_of_cp(cp).good.pos(cp)
-                by_status.setdefault(st, []).append((t, v))
-            for st in (engine.VAR_BLOCKING, engine.VAR_FREE, engine.VAR_FROZEN, engine.VAR_SET):
-                _draw('POINTS', by_status.get(st, []), STATUS_COLORS[st], 9.0)
+            _draw_markers(s, grabbed, statuses, region, px)
             p = s.pending
             if p is not None and p.failed:
                 # no acceptable repair: a red cross on each grabbed key, held at its good place
@@ -263,14 +316,63 @@ def draw_callback():
         gpu.state.blend_set('NONE')
 
 
+LEGEND_MARGIN = 12  # pixels from the region's lower left corner
+LEGEND_ROW = 18
+
+
+def legend_rows(shown):
+    """The legend's lines for the statuses on screen: [(status or None, text)]."""
+    statuses, split = shown
+    rows = [(st, "%s: %s" % (label, meaning)) for st, label, meaning in key_status.LEGEND
+            if st in statuses]
+    if split:
+        rows.append((None, "fill: the value's status, ring: the time's"))
+    return rows
+
+
+def draw_legend_callback():
+    """What the marker colours on screen mean, in the region's lower left corner; drawn after
+    the markers of the same redraw (POST_PIXEL follows POST_VIEW)."""
+    shown = _cache.get("legend")
+    if not shown or not shown[0]:
+        return
+    import blf
+    context = bpy.context
+    scale = context.preferences.system.ui_scale
+    rows = legend_rows(shown)
+    row_h = LEGEND_ROW * scale
+    x0 = y0 = LEGEND_MARGIN * scale
+    blf.size(0, 11 * scale)
+    width = max(blf.dimensions(0, text)[0] for _st, text in rows) + 30 * scale
+    height = row_h * len(rows) + 6 * scale
+    gpu.state.blend_set('ALPHA')
+    try:
+        _draw('TRIS', [(x0, y0), (x0 + width, y0), (x0 + width, y0 + height),
+                       (x0, y0), (x0 + width, y0 + height), (x0, y0 + height)],
+              (0.0, 0.0, 0.0, 0.55))
+        for k, (status, text) in enumerate(reversed(rows)):
+            y = y0 + 6 * scale + k * row_h
+            if status is not None:
+                _draw('POINTS', [(x0 + 12 * scale, y + 4 * scale)], status_color(status),
+                      key_status.RING_MAX * scale)
+            blf.position(0, x0 + 24 * scale, y, 0)
+            blf.color(0, 1.0, 1.0, 1.0, 1.0)
+            blf.draw(0, text)
+    finally:
+        gpu.state.blend_set('NONE')
+
+
 def register():
-    global _handle
+    global _handle, _legend_handle
     if _handle is None and not bpy.app.background:
-        _handle = bpy.types.SpaceGraphEditor.draw_handler_add(draw_callback, (), 'WINDOW', 'POST_VIEW')
+        space = bpy.types.SpaceGraphEditor
+        _handle = space.draw_handler_add(draw_callback, (), 'WINDOW', 'POST_VIEW')
+        _legend_handle = space.draw_handler_add(draw_legend_callback, (), 'WINDOW', 'POST_PIXEL')
 
 
 def unregister():
-    global _handle
+    global _handle, _legend_handle
     if _handle is not None:
         bpy.types.SpaceGraphEditor.draw_handler_remove(_handle, 'WINDOW')
-        _handle = None
+        bpy.types.SpaceGraphEditor.draw_handler_remove(_legend_handle, 'WINDOW')
+        _handle = _legend_handle = None

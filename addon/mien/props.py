@@ -3,9 +3,9 @@
 
 import bpy
 from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
-                       IntProperty, PointerProperty, StringProperty)
+                       FloatVectorProperty, IntProperty, PointerProperty, StringProperty)
 
-from . import checking, engine, sessions
+from . import checking, engine, key_status, sessions
 
 
 def _enabled_update(self, context):
@@ -70,6 +70,23 @@ class MienRepairLine(bpy.types.PropertyGroup):
     largest_value: FloatProperty(name="Largest Value Change")
 
 
+def _legend_color(status, description):
+    return FloatVectorProperty(name=key_status.NAMES[status], description=description,
+                               subtype='COLOR', size=4, min=0.0, max=1.0,
+                               default=key_status.DEFAULT_COLORS[status],
+                               update=lambda self, context: sessions.tag_redraw())
+
+
+class MienLegendColors(bpy.types.PropertyGroup):
+    """The overlay's marker colours, shown as the panel's legend (and changeable there, for
+    eyes that tell other colours apart better)."""
+    set: _legend_color(key_status.SET, "Grabbed keys: where you put them")
+    repaired: _legend_color(key_status.REPAIRED, "Keys Mien moved to keep the requirements")
+    free: _legend_color(key_status.FREE, "Keys Mien may repair, not moved")
+    blocking: _legend_color(key_status.BLOCKING, "Keys the blocking policy holds")
+    frozen: _legend_color(key_status.FROZEN, "Keys the requirements leave one place")
+
+
 class MienSettings(bpy.types.PropertyGroup):
     enabled: BoolProperty(
         name="Live Enforcement",
@@ -90,6 +107,13 @@ class MienSettings(bpy.types.PropertyGroup):
         name="Keep Timing", description="Repairs never change the time of a key", default=False)
     block_keep_values: BoolProperty(
         name="Keep Values", description="Repairs never change the value of a key", default=False)
+    keep_violations: BoolProperty(
+        name="Keep Violations",
+        description="Repair what an edit breaks only: where the animation already breaks a "
+                    "requirement (a capture over a limit), the keys are left as they were and "
+                    "the violation is reported. Off: an edit enforces every posed requirement "
+                    "on the keys it may repair",
+        default=True)
     show_overlay: BoolProperty(
         name="Show Feasible Ranges",
         description="Draw the feasible time and value band of the selected or grabbed keys and "
@@ -120,16 +144,19 @@ class MienSettings(bpy.types.PropertyGroup):
     repair_summary: StringProperty(name="Repair Summary", default="")
 
 
-classes = (MienViolation, MienRepairLine, MienSettings)
+classes = (MienViolation, MienRepairLine, MienLegendColors, MienSettings)
 
 
 def register():
     for c in classes:
         bpy.utils.register_class(c)
     bpy.types.Scene.mien = PointerProperty(type=MienSettings)
+    # per window manager: a display preference, not part of the scene or its undo
+    bpy.types.WindowManager.mien_legend = PointerProperty(type=MienLegendColors)
 
 
 def unregister():
+    del bpy.types.WindowManager.mien_legend
     del bpy.types.Scene.mien
     for c in reversed(classes):
         bpy.utils.unregister_class(c)

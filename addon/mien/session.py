@@ -100,6 +100,7 @@ class Session:
         self.cp_channel = {}
         self.pending = None       # enforcement.Pending while an edit is in progress
         self.status = ""          # one line for the status bar / panel
+        self.notice = ""          # what the last repair did unasked, for the status bar once
         self.conflict = {}        # last conflict (mien_conflict_json)
         self.build_error = ""
         self.busy = False         # inside process(): the writes it makes are not new edits

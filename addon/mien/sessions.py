@@ -33,6 +33,8 @@ def policy_of(scene):
         flags |= engine.BLOCK_KEEP_TIMING
     if s.block_keep_values:
         flags |= engine.BLOCK_KEEP_VALUES
+    if s.keep_violations:
+        flags |= engine.BLOCK_KEEP_VIOLATIONS
     return flags, float(s.window), bool(s.enabled)
 
 

@@ -3,7 +3,7 @@
 
 import bpy
 
-from . import compat, engine, local_constraints, overlay, sessions
+from . import compat, engine, key_status, local_constraints, overlay, sessions
 
 
 class MIEN_UL_violations(bpy.types.UIList):
@@ -14,7 +14,9 @@ class MIEN_UL_violations(bpy.types.UIList):
         if context.region and context.region.width < 450 * context.preferences.system.ui_scale:
             # a narrow sidebar: one label (two would each get half the row and clip); the box
             # under the list gives the rest of the chosen row
-            row.label(text="%s, f %s" % (item.requirement, item.frames), icon='ERROR')
+            # the channel in every row: one requirement often fails on several channels
+            row.label(text="%s %s f %s" % (item.requirement, item.channels, item.frames),
+                      icon='ERROR')
             return
         row.label(text=item.requirement, icon='ERROR')
         row.label(text=item.source)
@@ -95,6 +97,18 @@ class _SubPanel(_MienPanel):
 class _SessionPanel(_SubPanel):
     """A sub-panel shown once the active object has a session."""
 
+    @classmethod
+    def poll(cls, context):
+        return engine.available() and sessions.get_session(context, create=False) is not None
+
+
+class _ObjectPanel(_SubPanel):
+    """A sub-panel shown for a mesh with shape keys, with or without a session."""
+
+    @classmethod
+    def poll(cls, context):
+        return engine.available() and sessions.target_object(context) is not None
+
 
 class MIEN_PT_main(_MienPanel, bpy.types.Panel):
     bl_label = "Mien"
@@ -139,7 +153,7 @@ class MIEN_PT_main(_MienPanel, bpy.types.Panel):
             _wrapped_label(col, context, overlay.insertion_status(), indent=20, icon='INFO')
 
 
-class MIEN_PT_requirements(_SessionPanel, bpy.types.Panel):
+class MIEN_PT_requirements(_ObjectPanel, bpy.types.Panel):
     bl_label = "Requirements"
     bl_idname = "MIEN_PT_requirements_graph"
 
@@ -149,6 +163,11 @@ class MIEN_PT_requirements(_SessionPanel, bpy.types.Panel):
         col = layout.column(align=True)
         col.operator("mien.load_requirements", icon='FILEBROWSER')
         col.operator("mien.load_requirements_text", text="From Text", icon='TEXT')
+        if s is None:
+            _wrapped_label(layout.column(align=True), context,
+                           "Requirements loaded now are enforced when Live Enforcement is "
+                           "switched on", icon='INFO')
+            return
         try:
             info = s.model.requirements()
         except engine.MienError as e:
@@ -205,6 +224,29 @@ class MIEN_PT_policy(_SubPanel, bpy.types.Panel):
         col.prop(props, "block_left_to_right")
         col.prop(props, "block_keep_timing")
         col.prop(props, "block_keep_values")
+        col.separator()
+        col.prop(props, "keep_violations")
+
+
+class MIEN_PT_legend(_SubPanel, bpy.types.Panel):
+    """What the overlay's key markers mean; the swatches are the colours drawn (click one to
+    change it)."""
+    bl_label = "Key Colours"
+    bl_idname = "MIEN_PT_legend_graph"
+
+    @classmethod
+    def poll(cls, context):
+        return engine.available() and context.scene.mien.show_overlay
+
+    def draw(self, context):
+        legend = context.window_manager.mien_legend
+        col = self.layout.column(align=True)
+        for status, label, meaning in key_status.LEGEND:
+            split = col.split(factor=0.22, align=True)
+            split.prop(legend, label.lower(), text="")
+            split.label(text="%s: %s" % (label, meaning))
+        _wrapped_label(col, context, "A ring of another colour: the key's time has that "
+                       "status, its value the fill's", icon='INFO')
 
 
 class MIEN_PT_expressions(_SessionPanel, bpy.types.Panel):
@@ -262,13 +304,9 @@ class MIEN_PT_conflict(_SubPanel, bpy.types.Panel):
                 col.label(text=name, icon='DOT')
 
 
-class MIEN_PT_check(_SubPanel, bpy.types.Panel):
+class MIEN_PT_check(_ObjectPanel, bpy.types.Panel):
     bl_label = "Check and Repair"
     bl_idname = "MIEN_PT_check_graph"
-
-    @classmethod
-    def poll(cls, context):
-        return engine.available() and sessions.target_object(context) is not None
 
     def draw(self, context):
         props = context.scene.mien
@@ -338,7 +376,8 @@ def _menu_entry(self, context):
 MENUS = ("GRAPH_MT_key", "DOPESHEET_MT_key")
 
 
-_graph_panels = (MIEN_PT_main, MIEN_PT_requirements, MIEN_PT_policy, MIEN_PT_expressions,
+_graph_panels = (MIEN_PT_main, MIEN_PT_requirements, MIEN_PT_policy, MIEN_PT_legend,
+                 MIEN_PT_expressions,
                  MIEN_PT_local, MIEN_PT_conflict, MIEN_PT_check)
 
 

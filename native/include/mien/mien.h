@@ -104,6 +104,16 @@ MIEN_API mien_status mien_channel_set_cps(mien_model *model, mien_channel_id cha
 MIEN_API mien_status mien_cp_channel(const mien_model *model, mien_cp_id cp, mien_channel_id *out);
 MIEN_API mien_status mien_cp_get(const mien_model *model, mien_cp_id cp, double *time, double *value);
 
+/* The requirements binding CPs (paper 3.6: the constraints referring to a CP): the ids of the
+ * posed requirements with a constraint over any of the `n` CPs, ascending, each once; with
+ * MIEN_BINDING_VIOLATED only those with such a constraint broken by the current animation.
+ * *out_n gets the count; `out` (capacity entries, may be NULL to ask the count) the ids.
+ * MIEN_ERROR_NOT_FOUND for an id that is no CP. */
+enum { MIEN_BINDING_ANY = 0, MIEN_BINDING_VIOLATED = 1 };
+MIEN_API mien_status mien_cp_requirements(const mien_model *model, const mien_cp_id *cps, int32_t n,
+                                          int32_t which, mien_requirement_id *out, int32_t capacity,
+                                          int32_t *out_n);
+
 /* ---- feasible intervals --------------------------------------------------------------- */
 
 /* Full propagation from scratch (Reduce_Domains over all constraints): afterwards every
@@ -125,7 +135,11 @@ enum {
     MIEN_BLOCK_LOCAL = 1u << 0,         /* CPs further than `window` frames from every set CP */
     MIEN_BLOCK_LEFT_TO_RIGHT = 1u << 1, /* CPs before the earliest set CP */
     MIEN_BLOCK_KEEP_TIMING = 1u << 2,   /* every time variable that is not set */
-    MIEN_BLOCK_KEEP_VALUES = 1u << 3    /* every value variable that is not set */
+    MIEN_BLOCK_KEEP_VALUES = 1u << 3,   /* every value variable that is not set */
+    /* Not a blocking rule: the edit repairs what it breaks, not what was broken before it.
+     * Constraints over none of the set CPs that the animation violates when the edit begins
+     * are left out of its repair (and keep their violation; mien_cp_requirements lists them). */
+    MIEN_BLOCK_KEEP_VIOLATIONS = 1u << 4
 };
 
 typedef struct mien_blocking_policy {

@@ -20,7 +20,8 @@ inline BlockingPolicy policy_of(const mien_blocking_policy* p) {
         policy.flags = p->flags;
         policy.window = p->window;
     }
-    constexpr uint32_t known = MIEN_BLOCK_LOCAL | MIEN_BLOCK_LEFT_TO_RIGHT | MIEN_BLOCK_KEEP_TIMING | MIEN_BLOCK_KEEP_VALUES;
+    constexpr uint32_t known = MIEN_BLOCK_LOCAL | MIEN_BLOCK_LEFT_TO_RIGHT | MIEN_BLOCK_KEEP_TIMING |
+                               MIEN_BLOCK_KEEP_VALUES | MIEN_BLOCK_KEEP_VIOLATIONS;
     if (policy.flags & ~known) fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("unknown blocking flags 0x{:x}", policy.flags));
     if (!(policy.window >= 0) || std::isinf(policy.window))
         fail(MIEN_ERROR_INVALID_ARGUMENT, "the local window must be a finite number of frames, 0 or more");

@@ -1,10 +1,12 @@
 // C ABI: models, channels, control points and feasible intervals.
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <span>
 
 #include "capi/arguments.hpp"
 #include "capi/handle.hpp"
+#include "core/bindings.hpp"
 
 using namespace mien;
 
@@ -157,6 +159,24 @@ MIEN_API mien_status mien_cp_get(const mien_model* model, mien_cp_id cp, double*
         if (!m.valid_cp(cp)) fail(MIEN_ERROR_NOT_FOUND, fmt::format("no control point with id {}", cp));
         if (time) *time = m.cp_time(cp);
         if (value) *value = m.cp_value(cp);
+        return MIEN_OK;
+    });
+}
+
+MIEN_API mien_status mien_cp_requirements(const mien_model* model, const mien_cp_id* cps, int32_t n, int32_t which,
+                                          mien_requirement_id* out, int32_t capacity, int32_t* out_n) {
+    return guarded([&] {
+        const Model& m = model_of(model);
+        MIEN_REQUIRE(n >= 0 && (cps || n == 0), "cps is NULL or n is negative");
+        MIEN_REQUIRE(which == MIEN_BINDING_ANY || which == MIEN_BINDING_VIOLATED,
+                     "which must be MIEN_BINDING_ANY or MIEN_BINDING_VIOLATED");
+        const auto ids = requirements_binding(m, std::span<const CpId>(cps, static_cast<size_t>(n)),
+                                              which == MIEN_BINDING_VIOLATED ? Binding::Violated : Binding::Any);
+        if (out_n) *out_n = static_cast<int32_t>(ids.size());
+        if (out) {
+            check_capacity(capacity, ids.size(), "mien_cp_requirements");
+            std::copy(ids.begin(), ids.end(), out);
+        }
         return MIEN_OK;
     });
 }

@@ -125,7 +125,8 @@ void Edit::explain(const std::vector<int64_t>& times, const std::vector<int64_t>
     }
     std::vector<VarId> free = free_vars_;
     if (at_grab) free.insert(free.end(), set_vars_.begin(), set_vars_.end());
-    conflict_.requirements = minimal_conflict(model_, set_values, free, kExplainBudget);
+    conflict_.requirements = minimal_conflict(model_, set_values, free, kExplainBudget,
+                                              [this](ConstraintId c) { return propagator_.active(c); });
     conflict_.involves_change = !at_grab;
 
     std::vector<CpId> problem_cps = grabbed_;
@@ -153,6 +154,8 @@ void Edit::explain(const std::vector<int64_t>& times, const std::vector<int64_t>
 
     if (at_grab) {
         conflict_.reason = ConflictReason::AlreadyViolated;
+        if (!(policy_.flags & MIEN_BLOCK_KEEP_VIOLATIONS))
+            advice.insert(advice.begin(), "repairing only what the edit breaks (Keep Violations)");
         conflict_.message = fmt::format(
             "{} cannot be moved: {} already break {}. Try: Check and Repair the take{}{}.", what,
             policy.kept.empty() ? std::string("the keys around it") : "the keys that must stay (" + policy.kept + ")",
@@ -179,10 +182,12 @@ void Edit::explain(const std::vector<int64_t>& times, const std::vector<int64_t>
 }
 
 std::vector<RequirementId> minimal_conflict(const Model& model, const std::vector<std::pair<VarId, int64_t>>& set_values,
-                                            const std::vector<VarId>& free_vars, int64_t budget) {
+                                            const std::vector<VarId>& free_vars, int64_t budget,
+                                            const std::function<bool(ConstraintId)>& considered) {
     std::unordered_set<RequirementId> involved_set;
     auto collect = [&](VarId v) {
         for (ConstraintId c : model.constraints_of(v)) {
+            if (considered && !considered(c)) continue;
             RequirementId r = model.constraint(c).requirement;
             if (r != kBuiltinOrdering) involved_set.insert(r);
         }
@@ -197,6 +202,7 @@ std::vector<RequirementId> minimal_conflict(const Model& model, const std::vecto
         DomainStore store(model, DomainStore::Default::Current);
         Propagator propagator(model);
         propagator.set_filter([&](ConstraintId c) {
+            if (considered && !considered(c)) return false;
             RequirementId r = model.constraint(c).requirement;
             return r == kBuiltinOrdering || on.count(r) > 0;
         });

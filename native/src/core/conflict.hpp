@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -39,9 +40,11 @@ inline constexpr int64_t kExplainBudget = 2000;
 // values, the free variables free and every other variable blocked at its current value
 // (deletion filtering over requirements). The built-in ordering always takes part; when it
 // alone leaves no solution, the subset is {kBuiltinOrdering}. Empty only if the problem may be
-// solvable with every requirement (a solution was found, or the search gave up).
+// solvable with every requirement (a solution was found, or the search gave up). Only the
+// constraints `considered` accepts (all when empty) take part.
 std::vector<RequirementId> minimal_conflict(const Model& model, const std::vector<std::pair<VarId, int64_t>>& set_values,
-                                            const std::vector<VarId>& free_vars, int64_t budget);
+                                            const std::vector<VarId>& free_vars, int64_t budget,
+                                            const std::function<bool(ConstraintId)>& considered = {});
 
 // No result holds exactly: the conflict names the constraint's requirement and the protected
 // value next to it.

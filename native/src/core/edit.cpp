@@ -28,6 +28,7 @@ Edit::Edit(Model& model, std::vector<CpId> grabbed, BlockingPolicy policy, Bands
     grabbed_ = std::move(grabbed);
     policy_ = policy;
     collect_free(policy);
+    if (policy.flags & MIEN_BLOCK_KEEP_VIOLATIONS) leave_out_violated();
     for (VarId v : set_vars_) store_.init(v, model.var(v).base_lo, model.var(v).base_hi);
     for (VarId v : free_vars_) store_.init(v, model.var(v).base_lo, model.var(v).base_hi);
     for (VarId v : set_vars_) propagator_.enqueue_var(v);
@@ -104,6 +105,22 @@ void Edit::shave_bands() {
         propagator_.enqueue_var(v);
         propagator_.run(store_);  // cannot fail: the cut parts held no solution
     }
+}
+
+void Edit::leave_out_violated() {
+    for (VarId v : free_vars_)
+        for (ConstraintId c : model_.constraints_of(v)) {
+            const Constraint& k = model_.constraint(c);
+            if (k.requirement == kBuiltinOrdering || left_out_.count(c)) continue;
+            double x[4];
+            bool over_set = false;
+            for (int i = 0; i < k.arity; ++i) {
+                over_set = over_set || is_set(k.vars[i]);
+                x[i] = model_.var(k.vars[i]).exact;
+            }
+            if (!over_set && !k.satisfied(x)) left_out_.insert(c);
+        }
+    if (!left_out_.empty()) propagator_.set_filter([this](ConstraintId c) { return left_out_.count(c) == 0; });
 }
 
 bool Edit::is_set(VarId v) const { return std::find(set_vars_.begin(), set_vars_.end(), v) != set_vars_.end(); }

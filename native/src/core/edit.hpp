@@ -8,6 +8,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "core/conflict.hpp"
@@ -88,6 +89,9 @@ private:
 
     explicit Edit(Model& model);
     void collect_free(BlockingPolicy policy);
+    // MIEN_BLOCK_KEEP_VIOLATIONS: constraints over free variables and none of the set ones
+    // that the animation already breaks take no part in this edit's propagation and search.
+    void leave_out_violated();
     void shave_bands();
     Outcome try_positions(const std::vector<int64_t>& times, const std::vector<int64_t>& values);
     Outcome search_from(const std::vector<int64_t>& times, const std::vector<int64_t>& values, bool keep_free_times);
@@ -110,6 +114,7 @@ private:
     std::vector<VarId> to_grid_;                     // sorted: onto the grid point though unchanged
                                                      // (see make_exact in exactness.hpp)
     std::vector<VarId> frozen_;
+    std::unordered_set<ConstraintId> left_out_;  // see leave_out_violated()
     bool has_result_ = false;
     bool grab_ok_ = true;
     bool search_gave_up_ = false;  // the last repair search ran out of budget

@@ -7,7 +7,8 @@
 namespace mien {
 
 ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>>& values,
-                       const std::function<bool(VarId)>& is_set) {
+                       const std::function<bool(VarId)>& is_set,
+                       const std::function<bool(ConstraintId)>& considered) {
     struct Chosen {
         size_t slot;   // in values
         bool on_grid;  // takes the grid value (moved, or put there), else stays exact
@@ -24,6 +25,7 @@ ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>
         return model.var(v).exact;
     };
     auto holds = [&](ConstraintId c) {
+        if (considered && !considered(c)) return true;
         const Constraint& k = model.constraint(c);
         double x[4];
         for (int i = 0; i < k.arity; ++i) x[i] = final_value(k.vars[i]);
@@ -114,7 +116,8 @@ ExactSearch search_exactly(const Model& model, DomainStore& store, Propagator& p
         out.values.clear();
         for (VarId v : fixed) out.values.push_back({v, store.lo(v)});
         for (VarId v : request.order) out.values.push_back({v, store.lo(v)});
-        out.exact = make_exact(model, out.values, is_set);
+        out.exact = make_exact(model, out.values, is_set,
+                               [&propagator](ConstraintId c) { return propagator.active(c); });
         if (out.exact.unmet.empty() || round + 1 == kExactRounds) break;
         const auto stuck = [](const ExactResult::Unmet& u) { return !u.way_out; };
         if (std::any_of(out.exact.unmet.begin(), out.exact.unmet.end(), stuck)) break;

@@ -57,13 +57,16 @@ inline constexpr int kExactRounds = 8;
 //   constraints holds exactly. Set variables (the user's values) are not moved that way.
 // What neither mends is `unmet`, each with the side of its point a free variable would have to
 // be kept on for it to hold (search_exactly then searches again). `values` gets the moves.
+// `considered` (all when empty): the constraints the result must meet (an edit may leave some out).
 ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>>& values,
-                       const std::function<bool(VarId)>& is_set);
+                       const std::function<bool(VarId)>& is_set,
+                       const std::function<bool(ConstraintId)>& considered = {});
 
 // find_solution, then make_exact. Where a constraint still breaks next to an exact value
 // outside the result, the free variable that can meet it is kept on that side of its point and
 // the search runs again, a few rounds at most. `fixed`: points of the store that belong to the
-// result (the user's set variables). On failure the store is as it was given.
+// result (the user's set variables). On failure the store is as it was given. The result meets
+// the constraints the propagator considers (Propagator::active).
 ExactSearch search_exactly(const Model& model, DomainStore& store, Propagator& propagator, const SolveRequest& request,
                            const std::vector<VarId>& fixed, const std::function<bool(VarId)>& is_set);
 
