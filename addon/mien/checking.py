@@ -13,6 +13,7 @@ import json
 import bpy
 
 from . import curves, engine, keydiff
+from .progress import progress
 
 VIEW_MARGIN = 30.0  # frames shown around a violation when jumping to it
 
@@ -65,10 +66,13 @@ def fill_violations(props, report):
 
 def run_check(s, props):
     """Check the whole animation now and list the violations; returns the engine's report."""
-    s.resolve()
-    sample_between_keys(s, checked_channels(s))
-    report = s.model.check()
-    fill_violations(props, report)
+    with progress(3) as step:
+        s.resolve()
+        sample_between_keys(s, checked_channels(s))
+        step(1)
+        report = s.model.check()
+        step(2)
+        fill_violations(props, report)
     return report
 
 
@@ -168,22 +172,29 @@ def repair(s, props, flags, frame, dry_run):
     """Repair the animation (or, dry_run, only list what would change) keeping what the policy
     flags protect (Keep Timing, Keep Values, Left to Right from `frame`); the summary goes
     into props. Raises engine.MienError (a ConflictError when nothing meets the requirements)."""
-    edit = s.model.solve_keeping(flags & REPAIR_KEEP, float(frame))
-    try:
-        changes = edit.changes()
-        lines = _repair_lines(s, changes)
-        props.repair_lines.clear()
-        for i in sorted(lines):
-            item = props.repair_lines.add()
-            item.channel = s.channels[i].name
-            item.keys, item.largest_time, item.largest_value = lines[i]
-        props.repair_summary = "%s %d key%s in %d channel%s" % (
-            "Repair would change" if dry_run else "Repair changed", len(changes),
-            "" if len(changes) == 1 else "s", len(lines), "" if len(lines) == 1 else "s")
-        if not dry_run:
-            s.apply_edit(edit)
-            props.violations.clear()
-            props.checked = -1
-    finally:
-        edit.cancel()
+    with progress(2) as step:
+        edit = s.model.solve_keeping(flags & REPAIR_KEEP, float(frame))
+        step(1)
+        try:
+            return _repair_with(s, props, edit, dry_run)
+        finally:
+            edit.cancel()
+
+
+def _repair_with(s, props, edit, dry_run):
+    """The summary of a repair found (dry_run), or the repair written."""
+    changes = edit.changes()
+    lines = _repair_lines(s, changes)
+    props.repair_lines.clear()
+    for i in sorted(lines):
+        item = props.repair_lines.add()
+        item.channel = s.channels[i].name
+        item.keys, item.largest_time, item.largest_value = lines[i]
+    props.repair_summary = "%s %d key%s in %d channel%s" % (
+        "Repair would change" if dry_run else "Repair changed", len(changes),
+        "" if len(changes) == 1 else "s", len(lines), "" if len(lines) == 1 else "s")
+    if not dry_run:
+        s.apply_edit(edit)
+        props.violations.clear()
+        props.checked = -1
     return props.repair_summary

@@ -25,9 +25,9 @@ DEFAULT_COLORS = {
 
 # (status, legend label, what it means): the order of the legend
 LEGEND = (
-    (SET, "Set", "grabbed: where you put it"),
+    (SET, "Set", "the keys you move"),
     (REPAIRED, "Repaired", "moved by Mien to keep the requirements"),
-    (FREE, "Free", "may be repaired; not moved"),
+    (FREE, "Free", "Mien may repair it; not moved"),
     (BLOCKING, "Blocking", "held by the blocking policy"),
     (FROZEN, "Frozen", "the requirements leave it one place"),
 )

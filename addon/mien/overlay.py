@@ -2,7 +2,7 @@
 """Graph Editor overlay (paper 3.6): the feasible time and value band of each grabbed or selected
 key, keys marked by status (key_status.py: the fill is the value's status, the ring the time's),
 and where a new key may be inserted on the active channel (paper Figure 8). Drawn in (frame,
-value) coordinates (POST_VIEW); the legend of the markers in pixels (POST_PIXEL)."""
+value) coordinates (POST_VIEW); the legend of the markers is the panel's (ui.py)."""
 
 import bisect
 import math
@@ -25,10 +25,9 @@ REGION_BLOCK = 64  # frames: the asked range is padded and snapped to these, so 
 MAX_BLOCKING_POINTS = 4000  # keys drawn as blocking per redraw (visible part of grabbed channels)
 
 _handle = None
-_legend_handle = None
 _cache = {"sel": None, "bands": None, "statuses": None,
           "region_key": None, "region_model": None, "region_span": None, "region": None,
-          "region_status": "", "region_note": "", "legend": None}
+          "region_status": "", "region_note": ""}
 
 
 def _draw(kind, coords, color, size=1.0):
@@ -248,8 +247,6 @@ def _draw_markers(s, grabbed, statuses, region, px):
     if not marks:
         return
     ring, fill = marker_sizes(s, grabbed, t0, t1, px)
-    _cache["legend"] = ({r for r, _f, _t, _v in marks} | {f for _r, f, _t, _v in marks},
-                        any(r != f for r, f, _t, _v in marks))
     for status, _label, _meaning in reversed(key_status.LEGEND):
         color = status_color(status)
         _draw('POINTS', [(t, v) for r, _f, t, v in marks if r == status], color, ring)
@@ -269,7 +266,6 @@ def draw_callback():
     s = sessions.get_session(context, create=False)
     if s is None:
         return
-    _cache["legend"] = None
     try:
         s.resolve()
         gpu.state.blend_set('ALPHA')
@@ -316,63 +312,14 @@ def draw_callback():
         gpu.state.blend_set('NONE')
 
 
-LEGEND_MARGIN = 12  # pixels from the region's lower left corner
-LEGEND_ROW = 18
-
-
-def legend_rows(shown):
-    """The legend's lines for the statuses on screen: [(status or None, text)]."""
-    statuses, split = shown
-    rows = [(st, "%s: %s" % (label, meaning)) for st, label, meaning in key_status.LEGEND
-            if st in statuses]
-    if split:
-        rows.append((None, "fill: the value's status, ring: the time's"))
-    return rows
-
-
-def draw_legend_callback():
-    """What the marker colours on screen mean, in the region's lower left corner; drawn after
-    the markers of the same redraw (POST_PIXEL follows POST_VIEW)."""
-    shown = _cache.get("legend")
-    if not shown or not shown[0]:
-        return
-    import blf
-    context = bpy.context
-    scale = context.preferences.system.ui_scale
-    rows = legend_rows(shown)
-    row_h = LEGEND_ROW * scale
-    x0 = y0 = LEGEND_MARGIN * scale
-    blf.size(0, 11 * scale)
-    width = max(blf.dimensions(0, text)[0] for _st, text in rows) + 30 * scale
-    height = row_h * len(rows) + 6 * scale
-    gpu.state.blend_set('ALPHA')
-    try:
-        _draw('TRIS', [(x0, y0), (x0 + width, y0), (x0 + width, y0 + height),
-                       (x0, y0), (x0 + width, y0 + height), (x0, y0 + height)],
-              (0.0, 0.0, 0.0, 0.55))
-        for k, (status, text) in enumerate(reversed(rows)):
-            y = y0 + 6 * scale + k * row_h
-            if status is not None:
-                _draw('POINTS', [(x0 + 12 * scale, y + 4 * scale)], status_color(status),
-                      key_status.RING_MAX * scale)
-            blf.position(0, x0 + 24 * scale, y, 0)
-            blf.color(0, 1.0, 1.0, 1.0, 1.0)
-            blf.draw(0, text)
-    finally:
-        gpu.state.blend_set('NONE')
-
-
 def register():
-    global _handle, _legend_handle
+    global _handle
     if _handle is None and not bpy.app.background:
-        space = bpy.types.SpaceGraphEditor
-        _handle = space.draw_handler_add(draw_callback, (), 'WINDOW', 'POST_VIEW')
-        _legend_handle = space.draw_handler_add(draw_legend_callback, (), 'WINDOW', 'POST_PIXEL')
+        _handle = bpy.types.SpaceGraphEditor.draw_handler_add(draw_callback, (), 'WINDOW', 'POST_VIEW')
 
 
 def unregister():
-    global _handle, _legend_handle
+    global _handle
     if _handle is not None:
         bpy.types.SpaceGraphEditor.draw_handler_remove(_handle, 'WINDOW')
-        bpy.types.SpaceGraphEditor.draw_handler_remove(_legend_handle, 'WINDOW')
-        _handle = _legend_handle = None
+        _handle = None

@@ -72,7 +72,7 @@ class MienRepairLine(bpy.types.PropertyGroup):
 
 def _legend_color(status, description):
     return FloatVectorProperty(name=key_status.NAMES[status], description=description,
-                               subtype='COLOR', size=4, min=0.0, max=1.0,
+                               subtype='COLOR_GAMMA', size=4, min=0.0, max=1.0,
                                default=key_status.DEFAULT_COLORS[status],
                                update=lambda self, context: sessions.tag_redraw())
 

@@ -9,6 +9,7 @@ again from the curves and the state saved on the Key.
 import bpy
 
 from . import compat, engine
+from .progress import progress
 from .session import Session
 
 _sessions = {}   # Key datablock name -> Session
@@ -71,7 +72,8 @@ def get_session(context=None, create=True, obj=None):
     if not create:
         return None
     try:
-        s = Session(obj, _settings_fn)
+        with progress():  # reading a long take and loading it into the engine takes a while
+            s = Session(obj, _settings_fn)
     except (engine.MienError, RuntimeError) as e:
         _messages[key.name] = str(e)
         return None

@@ -14,9 +14,9 @@ class MIEN_UL_violations(bpy.types.UIList):
         if context.region and context.region.width < 450 * context.preferences.system.ui_scale:
             # a narrow sidebar: one label (two would each get half the row and clip); the box
             # under the list gives the rest of the chosen row
-            # the channel in every row: one requirement often fails on several channels
-            row.label(text="%s %s f %s" % (item.requirement, item.channels, item.frames),
-                      icon='ERROR')
+            # the channel and frames in every row: one requirement often fails on several
+            row.label(text=_violation_row(context, item.requirement, item.channels, item.frames,
+                                          indent=80), icon='ERROR')
             return
         row.label(text=item.requirement, icon='ERROR')
         row.label(text=item.source)
@@ -74,6 +74,30 @@ def _wrap(context, text, indent=0):
     if line:
         out.append(line)
     return out
+
+
+def _violation_row(context, requirement, channels, frames, indent=0):
+    """One line for a violation in a narrow list: the requirement, channels and frames when they
+    fit; else channels and frames (rows of one requirement differ in those; the box under the
+    list names it), the channels cut in their middle if need be. Blender would clip a label in
+    its middle itself, which can cut away the frames."""
+    import blf
+    scale = context.preferences.system.ui_scale
+    region = context.region
+    room = max(60.0, (region.width if region else 320) - indent * scale)
+    blf.size(0, context.preferences.ui_styles[0].widget.points * scale)
+
+    def fits(text):
+        return blf.dimensions(0, text)[0] <= room
+
+    tail = " f %s" % frames
+    for text in ("%s %s%s" % (requirement, channels, tail), channels + tail):
+        if fits(text):
+            return text
+    keep = len(channels)
+    while keep > 2 and not fits(channels[:(keep + 1) // 2] + "..." + channels[len(channels) - keep // 2:] + tail):
+        keep -= 1
+    return channels[:(keep + 1) // 2] + "..." + channels[len(channels) - keep // 2:] + tail
 
 
 def _wrapped_label(layout, context, text, indent=0, icon='NONE'):
@@ -242,11 +266,13 @@ class MIEN_PT_legend(_SubPanel, bpy.types.Panel):
         legend = context.window_manager.mien_legend
         col = self.layout.column(align=True)
         for status, label, meaning in key_status.LEGEND:
-            split = col.split(factor=0.22, align=True)
+            split = col.split(factor=0.18, align=True)
             split.prop(legend, label.lower(), text="")
-            split.label(text="%s: %s" % (label, meaning))
-        _wrapped_label(col, context, "A ring of another colour: the key's time has that "
-                       "status, its value the fill's", icon='INFO')
+            _wrapped_label(split.column(align=True), context, "%s: %s" % (label, meaning),
+                           indent=50)
+        _wrapped_label(self.layout.column(align=True), context,
+                       "The fill is the status of the key's value, the ring that of its time",
+                       indent=24, icon='INFO')
 
 
 class MIEN_PT_expressions(_SessionPanel, bpy.types.Panel):
@@ -376,9 +402,8 @@ def _menu_entry(self, context):
 MENUS = ("GRAPH_MT_key", "DOPESHEET_MT_key")
 
 
-_graph_panels = (MIEN_PT_main, MIEN_PT_requirements, MIEN_PT_policy, MIEN_PT_legend,
-                 MIEN_PT_expressions,
-                 MIEN_PT_local, MIEN_PT_conflict, MIEN_PT_check)
+_graph_panels = (MIEN_PT_main, MIEN_PT_requirements, MIEN_PT_policy, MIEN_PT_expressions,
+                 MIEN_PT_local, MIEN_PT_conflict, MIEN_PT_check, MIEN_PT_legend)
 
 
 def _dopesheet_variant(cls):

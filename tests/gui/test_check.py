@@ -112,7 +112,9 @@ def scenario(res):
                                                      ui.height))
     print("panel after choosing a row:", text, flush=True)
     want = ["%d violations in %d" % (len(scene.mien.violations), scene.mien.checked),
-            "slider range, f %d" % frame, "channels: %s" % v.channels, "frames: %s" % frame]
+            # each row names its channel: rows of one requirement on several channels differ
+            "%s f " % v.channels, "channels: %s" % v.channels,
+            "frames: %s" % frame]
     missing = [w for w in want if w.lower() not in text.lower()]
     res.check(not missing, "the panel shows the count, the rows and the chosen row (missing %s "
               "in %r)" % (missing, text))

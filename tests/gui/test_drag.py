@@ -82,16 +82,16 @@ def scenario(res):
     # orange, the key in the set colour, the repaired neighbours free (green), the key outside
     # the window blocking (red)
     px = common.load_png(shot)
-    from mien import overlay as mdraw, engine as meng
+    from mien import overlay as mdraw, key_status
     band = mdraw.BAND_COLOR[:3]
     res.check(common.color_near(px, *key_to_window(area, 35, 0.6), band) > 0,
               "the time band of the grabbed key is drawn (orange line at its value)")
     res.check(common.color_near(px, *key_to_window(area, 10, 0.45), band) > 0,
               "the value band of the grabbed key is drawn (orange line at its frame)")
-    for (f, val), st, what in (((10, 0.6), meng.VAR_SET, "the grabbed key in the set colour"),
-                               ((20, 0.3), meng.VAR_FREE, "a repaired neighbour in the free colour"),
-                               ((60, 0.0), meng.VAR_BLOCKING, "the key outside the window in the blocking colour")):
-        n = common.color_near(px, *key_to_window(area, f, val), mdraw.STATUS_COLORS[st][:3], radius=4)
+    for (f, val), st, what in (((10, 0.6), key_status.SET, "the grabbed key in the set colour"),
+                               ((20, 0.3), key_status.FREE, "a repaired neighbour in the free colour"),
+                               ((60, 0.0), key_status.BLOCKING, "the key outside the window in the blocking colour")):
+        n = common.color_near(px, *key_to_window(area, f, val), key_status.DEFAULT_COLORS[st][:3], radius=4)
         res.check(n >= 9, "%s (%d pixels)" % (what, n))
     # the insertion region of the active channel (paper Figure 8) and the Mien sidebar tab
     bpy.context.scene.mien.show_insertion = True

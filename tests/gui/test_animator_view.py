@@ -1,0 +1,159 @@
+"""What the screen tells an animator who drags a key next to a captured peak over a posed limit
+(real window, simulated input).
+
+A jaw keyed on every frame with a peak above its limit, a speed limit and the limit posed.
+1. Keep Violations on (the default): during the drag the grabbed key is drawn in the set
+   colour; the window redraws once per mouse move; after the confirm the peak is as it was,
+   the legend of the colours is in the Mien tab, and the status bar says the limit was left
+   broken as before.
+2. Ctrl+Z, Keep Violations off, the same drag: the keys of the peak that the repair pulls down
+   are drawn in the repaired colour, the keys beyond the local window in the blocking colour;
+   after the confirm the status bar says the repair also moved 19 keys in JawOpen.
+Screenshots go to $MIEN_SCREENSHOTS (animator_*.png).
+"""
+import os
+import sys
+
+import bpy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import common
+from common import ev, key_to_window, keys, screenshot
+
+from conftest import FACE_SET  # tests/blender/conftest.py
+
+REQ = FACE_SET + '''[[requirement]]
+name = "jaw limit"
+scope = "channel"
+channel = "JawOpen"
+constraint = "v in [0, 0.7]"
+
+[[requirement]]
+name = "jaw speed"
+scope = "channel"
+channel = "JawOpen"
+constraint = "(v1 - v0) / (t1 - t0) in [-0.8, 0.8]"
+'''
+PEAK = range(13, 32)
+CURVES = {"JawOpen": [(f, 0.9 if f in PEAK else 0.3) for f in range(1, 42)],
+          "Smile": [(1, 0.1), (20, 0.3), (41, 0.1)]}
+
+_redraws = [0]
+
+
+def _count_redraw():
+    _redraws[0] += 1
+
+
+def O():
+    return bpy.data.objects["Face"]
+
+
+def status_bar_text(win, shot):
+    """The words of the status bar: the window's bottom strip (a global area, not one of the
+    screen's areas)."""
+    px = common.load_png(shot)
+    height = int(26 * bpy.context.preferences.system.ui_scale)
+    return common.words_text(common.ocr_words(px, 0, 0, win.width, height))
+
+
+def drag(res, win, area, what):
+    """G on the key at frame 9, ten mouse moves up by a little; returns (redraws per move,
+    screenshot in the middle)."""
+    x, y = key_to_window(area, 9, 0.3)
+    ev(win, 'MOUSEMOVE', 'NOTHING', x, y)
+    yield 0.2
+    ev(win, 'LEFTMOUSE', 'PRESS', x, y)
+    ev(win, 'LEFTMOUSE', 'RELEASE', x, y)
+    yield 0.4
+    ev(win, 'G', 'PRESS', x, y, unicode='g')
+    ev(win, 'G', 'RELEASE', x, y)
+    yield 0.4
+    _, y_to = key_to_window(area, 9, 0.36)
+    counts = []
+    for i in range(1, 11):
+        yield 0.25  # the redraws of the move before are done
+        _redraws[0] = 0
+        ev(win, 'MOUSEMOVE', 'NOTHING', x, y + (y_to - y) * i / 10)
+        yield 0.25
+        counts.append(_redraws[0])
+    shot = screenshot(win, "animator_%s_drag.png" % what)
+    ev(win, 'LEFTMOUSE', 'PRESS', x, y_to)
+    ev(win, 'LEFTMOUSE', 'RELEASE', x, y_to)
+    yield 1.5
+    return counts, shot
+
+
+def scenario(res):
+    common.enforced_face(REQ, CURVES)
+    win, area = common.graph_area()
+    handle = bpy.types.SpaceGraphEditor.draw_handler_add(_count_redraw, (), 'WINDOW', 'POST_PIXEL')
+    yield 1.0
+    common.view_all(win, area)
+    bpy.ops.ed.undo_push(message="scene ready")
+    yield 0.5
+    before = common.all_keys(O())
+    from mien import key_status, overlay
+
+    # ---- 1. Keep Violations on
+    res.check(bpy.context.scene.mien.keep_violations, "Keep Violations is on by default")
+    counts, shot = yield from drag(res, win, area, "keep")
+    res.check(counts and all(c == 1 for c in counts),
+              "the Graph Editor redraws once per mouse move (%s)" % counts)
+    px = common.load_png(shot)
+    col = key_status.DEFAULT_COLORS
+    n = common.color_near(px, *key_to_window(area, 9, 0.36), col[key_status.SET][:3], radius=4)
+    res.check(n >= 6, "the grabbed key is drawn in the set colour (%d pixels)" % n)
+    k = keys(O(), "JawOpen")
+    res.check(all(abs(v - 0.9) < 1e-4 for t, v in k if t in PEAK), "the captured peak is as it was")
+    # the legend: the Mien tab of the sidebar, each status's swatch beside its meaning
+    found, tabs = yield from common.open_sidebar_tab(win, area, "Mien")
+    res.check(found, "the Mien tab of the sidebar was opened (tabs read: %s)" % tabs)
+    yield 0.5
+    shot = screenshot(win, "animator_legend.png")
+    ui = next(r for r in area.regions if r.type == 'UI')
+    px = common.load_png(shot)
+    legend = common.words_text(common.ocr_words(px, ui.x, ui.y, ui.width, ui.height))
+    print("panel read:", legend, flush=True)
+    for phrase in ("Key Colours", "Set: the keys", "Repaired: moved by Mien", "Blocking: held by"):
+        res.check(phrase.lower() in legend.lower(), "the legend in the panel reads %r" % phrase)
+    import numpy
+    panel = px[ui.y:ui.y + ui.height, ui.x:ui.x + ui.width, :3]
+    for st in (key_status.SET, key_status.REPAIRED, key_status.BLOCKING):
+        rgb = numpy.array(col[st][:3], dtype=numpy.float32)
+        n = int((numpy.abs(panel - rgb).max(axis=2) <= 0.1).sum())
+        res.check(n >= 100, "the legend's %s swatch is drawn in that colour (%d pixels)"
+                  % (key_status.NAMES[st], n))
+    shot = screenshot(win, "animator_keep_done.png")
+    text = status_bar_text(win, shot)
+    print("status bar:", text, flush=True)
+    res.check("broken as before" in text and "limit" in text,
+              "the status bar says the limit was left broken as before (%r)" % text)
+
+    # ---- 2. Keep Violations off: the repair pulls the peak down and says so
+    common.undo(win, *key_to_window(area, 9, 0.3))
+    yield 1.0
+    res.check(common.all_keys(O()) == before, "one Ctrl+Z restores the take exactly")
+    bpy.context.scene.mien.keep_violations = False
+    yield 0.3
+    counts, shot = yield from drag(res, win, area, "enforce")
+    px = common.load_png(shot)
+    n_rep = common.color_near(px, *key_to_window(area, 21, 0.7), col[key_status.REPAIRED][:3], radius=4)
+    n_blk = common.color_near(px, *key_to_window(area, 38, 0.3), col[key_status.BLOCKING][:3], radius=4)
+    n_rep_as_blk = common.color_near(px, *key_to_window(area, 21, 0.7), col[key_status.BLOCKING][:3],
+                                     radius=4)
+    res.check(n_rep >= 6, "a key the repair moved is drawn in the repaired colour (%d pixels)" % n_rep)
+    res.check(n_blk >= 6, "a key beyond the window is drawn in the blocking colour (%d pixels)" % n_blk)
+    res.check(n_rep_as_blk == 0, "the repaired key is not drawn in the blocking colour (%d)" % n_rep_as_blk)
+    k = keys(O(), "JawOpen")
+    res.check(all(abs(v - 0.7) < 1e-3 for t, v in k if t in PEAK), "the peak was pulled down to 0.7")
+    shot = screenshot(win, "animator_enforce_done.png")
+    text = status_bar_text(win, shot)
+    print("status bar:", text, flush=True)
+    res.check("also moved 19 keys" in text and "JawOpen" in text,
+              "the status bar says the repair also moved 19 keys in JawOpen (%r)" % text)
+    bpy.types.SpaceGraphEditor.draw_handler_remove(handle, 'WINDOW')
+
+
+common.run(scenario)
