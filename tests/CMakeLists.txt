@@ -105,3 +105,14 @@ if(MIEN_BLENDER)
   mien_install_test(extension.legacy_install "${MIEN_BLENDER};--factory-startup" test_install_legacy.py
                     ${_zip_prefix}-all-platforms.zip "extension;blender" config scripts)
 endif()
+
+# The engine's drags against an outside oracle: linear programming (SciPy's HiGHS, Debian's
+# python3-scipy, so Debian's own Python) on random models, fixed seeds (tests/oracle/).
+find_program(MIEN_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(MIEN_SYSTEM_PYTHON)
+  add_test(NAME oracle.drags
+    COMMAND ${MIEN_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/oracle/test_oracle.py
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/oracle)
+  set_tests_properties(oracle.drags PROPERTIES LABELS "oracle" TIMEOUT 600
+    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>")
+endif()

@@ -16,6 +16,7 @@ packages=(
   blender                                       # the add-on's host (3.4 on Debian 12)
   xvfb xauth mesa-utils libgl1-mesa-dri         # real-window tests
   python3-pytest python3-numpy python3-matplotlib python3-kiwisolver
+  python3-scipy                                 # the drag oracle's linear programs (HiGHS), tests only
   imagemagick                                   # screenshots to look at
   tesseract-ocr tesseract-ocr-eng               # real-window tests read the panel (OCR)
   python3-venv                                  # release builds: zig from PyPI (ziglang) in a venv
