@@ -7,6 +7,7 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, St
 from bpy_extras.io_utils import ImportHelper
 
 from . import checking, engine, local_constraints, sessions
+from .progress import progress
 
 
 def _session_or_report(op, context):
@@ -55,12 +56,14 @@ def _change_model(op, s, change):
     """change(model) (load, pose or withdraw requirements) and show the result in Blender.
     False when the engine refused it (reported; nothing changed)."""
     sessions.flush()
-    try:
-        change(s.model)
-    except engine.MienError as e:
-        op.report({'ERROR'}, e.message)
-        return False
-    _after_model_change(s)
+    with progress(2) as step:
+        try:
+            change(s.model)
+        except engine.MienError as e:
+            op.report({'ERROR'}, e.message)
+            return False
+        step(1)
+        _after_model_change(s)
     return True
 
 
@@ -226,8 +229,9 @@ class MIEN_OT_insert_expression(bpy.types.Operator):
         flags, window = s.policy()
         choice = engine.CHOICE_RANDOM if props.expression_choice == 'RANDOM' else engine.CHOICE_DEFAULT
         try:
-            action = s.model.expression_insert(props.expression, float(context.scene.frame_current),
-                                               choice, props.seed, props.intensity, flags, window)
+            with progress():
+                action = s.model.expression_insert(props.expression, float(context.scene.frame_current),
+                                                   choice, props.seed, props.intensity, flags, window)
         except engine.MienError as e:
             _remember_conflict(context, e)
             self.report({'ERROR'}, "Cannot insert %s: %s" % (props.expression, _conflict_text(e)))
