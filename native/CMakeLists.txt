@@ -14,7 +14,8 @@ set(MIEN_SANITIZER_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer -f
 file(GLOB MIEN_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/core/*.cpp)
 file(GLOB MIEN_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/requirements/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/check/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/check/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/lipsync/*.cpp)
 file(GLOB MIEN_CAPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/capi/*.cpp)
 
 # The core (model, propagation, solutions, repair) and the rest of the engine (requirements,

@@ -6,7 +6,7 @@ else()
 endif()
 
 # One test binary per area so that areas build and fail separately.
-foreach(area core requirements check capi)
+foreach(area core requirements check capi lipsync)
   file(GLOB area_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(area_sources)
     add_executable(mien_${area}_tests ${area_sources})
