@@ -371,6 +371,39 @@ MIEN_API mien_status mien_state_json(const mien_model *model, const char **out);
 /* Restore that state onto a model whose channels and CPs have been loaded. */
 MIEN_API mien_status mien_state_restore(mien_model *model, const char *json);
 
+/* ---- lip-sync from speech timing tracks (paper 2.3, storyboard requirements) ---------- */
+
+/* Tracks: Rhubarb Lip Sync's .tsv/.txt, .json and .xml, Papagayo's .pgo and .pg2, Moho switch
+ * files .dat (frames, read at the model's frame rate), known by their extension. The mapping is
+ * a TOML file (lipsync/default.toml, or a character's file with `base`) from mouth shapes to
+ * viseme expressions and channel ranges. `start_frame` is the frame the track's 0 s falls on.
+ * Errors in either file name file:line:column (MIEN_ERROR_PARSE); an unmapped shape is
+ * MIEN_ERROR_NOT_FOUND naming the cue's line.
+ *
+ * JSON of the track as planned: {"origin", "set", "track", "format", "shapes", "sound",
+ * "duration", "start_frame", "hold_frames", "notes":[...], "cues":[{"index", "start", "end",
+ * "shape", "line", "frame_start", "frame_end", "status": "kept"|"rest"|"dropped"|"merged",
+ * "target", "expression", "window":[lo, hi], "reason"}...]}. Changes nothing. */
+MIEN_API mien_status mien_lipsync_read(mien_model *model, const char *track_path, const char *map_path,
+                                       double start_frame, const char **out);
+/* Insert a viseme action per kept cue and pose the track's requirements (source "storyboard",
+ * set "lipsync <file name>", origin "lipsync:<track_path>"), solved with every key that was
+ * there before held. An earlier insertion of the same track is replaced. choice and seed as
+ * for mien_expression_insert (a seed gives a variant). Out (may be NULL): the JSON above with
+ * "actions":[ids] and per kept cue "action" and "peak" (frame). MIEN_ERROR_CONFLICT (see
+ * mien_conflict_json) when the visemes cannot meet the requirements; nothing changes then. */
+MIEN_API mien_status mien_lipsync_insert(mien_model *model, const char *track_path, const char *map_path,
+                                         double start_frame, int32_t choice, uint64_t seed,
+                                         const char **out);
+/* Remove an insertion as one: its actions and its requirements, by the origin it reported.
+ * MIEN_ERROR_NOT_FOUND when no such track is loaded. */
+MIEN_API mien_status mien_lipsync_remove(mien_model *model, const char *origin);
+/* Check the current animation against a track: the JSON above with "checked":[{"index",
+ * "shape", "line", "start", "end", "rest", "met", "at" (frame) | "reason"}...] (kept cues,
+ * then pauses) and "missed": n. Changes nothing. */
+MIEN_API mien_status mien_lipsync_check(mien_model *model, const char *track_path, const char *map_path,
+                                        double start_frame, const char **out);
+
 #ifdef __cplusplus
 }
 #endif
