@@ -22,7 +22,7 @@ if "bpy" in locals():
     import importlib
     for _m in ("engine", "compat", "curves", "keydiff", "persistence", "inserts", "enforcement",
                "session", "sessions", "checking", "local_constraints", "handlers", "props", "ops",
-               "ui", "overlay"):
+               "ui", "overlay", "lipsync", "lipsync_ops", "lipsync_ui", "lipsync_overlay"):
         if _m in locals():
             importlib.reload(locals()[_m])
 
@@ -31,8 +31,9 @@ import bpy  # noqa: E402
 from . import engine  # noqa: E402
 from . import (compat, curves, keydiff, persistence, inserts, enforcement,  # noqa: E402,F401
                session, sessions, checking, local_constraints, handlers, props, ops, ui, overlay)
+from . import lipsync, lipsync_ops, lipsync_ui, lipsync_overlay  # noqa: E402,F401
 
-_modules = (props, ops, ui, overlay, handlers)
+_modules = (props, ops, ui, overlay, handlers, lipsync_ops, lipsync_ui, lipsync_overlay)
 
 
 def register():

@@ -282,3 +282,10 @@ def overlay_size(shader, primitive, size):
         gpu.state.point_size_set(size)
         return lambda: gpu.state.point_size_set(1.0)
     return lambda: None
+
+
+def sequencer_strips(scene):
+    """The scene's top-level sequencer strips, created if needed (``sequences`` before 4.4,
+    ``strips`` from 4.4; 5.0 removed ``sequences``)."""
+    editor = scene.sequence_editor or scene.sequence_editor_create()
+    return editor.strips if hasattr(editor, "strips") else editor.sequences

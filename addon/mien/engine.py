@@ -636,3 +636,41 @@ class Edit:
 
     def __del__(self):
         self.cancel()
+
+
+# ---- lip-sync from speech timing tracks (mien.h's lip-sync block) ----
+_SIGNATURES.update({
+    "mien_lipsync_read": (c_int32, [_P, c_char_p, c_char_p, c_double, POINTER(c_char_p)]),
+    "mien_lipsync_insert": (c_int32, [_P, c_char_p, c_char_p, c_double, c_int32, c_uint64,
+                                      POINTER(c_char_p)]),
+    "mien_lipsync_remove": (c_int32, [_P, c_char_p]),
+    "mien_lipsync_check": (c_int32, [_P, c_char_p, c_char_p, c_double, POINTER(c_char_p)]),
+})
+
+
+def _lipsync_json(model, fn, *args):
+    out = c_char_p()
+    model._check(fn, getattr(model._lib, fn)(model._h, *args, byref(out)))
+    return json.loads(out.value.decode("utf-8")) if out.value else {}
+
+
+def lipsync_read(model, track, mapping, start_frame):
+    """The track as planned at start_frame: its cues, kept, rest or dropped (no change)."""
+    return _lipsync_json(model, "mien_lipsync_read", os.fsencode(track), os.fsencode(mapping),
+                         float(start_frame))
+
+
+def lipsync_insert(model, track, mapping, start_frame, choice=CHOICE_DEFAULT, seed=0):
+    """Insert the track's visemes and pose its requirements; the track with the actions."""
+    return _lipsync_json(model, "mien_lipsync_insert", os.fsencode(track), os.fsencode(mapping),
+                         float(start_frame), choice, seed)
+
+
+def lipsync_remove(model, origin):
+    model._check("mien_lipsync_remove", model._lib.mien_lipsync_remove(model._h, origin.encode()))
+
+
+def lipsync_check(model, track, mapping, start_frame):
+    """Which cues the current animation misses."""
+    return _lipsync_json(model, "mien_lipsync_check", os.fsencode(track), os.fsencode(mapping),
+                         float(start_frame))

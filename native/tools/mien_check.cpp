@@ -598,6 +598,9 @@ struct CheckSettings {
     std::optional<fs::path> expressions;  // the expression library (folder or file), if any
     bool allow_empty = false;             // an empty requirement set is not an error
     bool slider_check = true;             // report keys outside their slider range
+    // A speech timing track and its mapping: the cues the animation must show.
+    std::string lipsync_track, lipsync_map;
+    std::optional<double> lipsync_start;  // the frame of the track's 0 s (default: the time origin)
 };
 
 // The default expression library: installed beside the tool (<prefix>/share/mien/expressions),
@@ -640,6 +643,16 @@ std::vector<mien::TakeGap> find_gaps(std::vector<double> times, double max_gap) 
 // A Live Link Face take samples at 30 or 60 Hz: a stretch of 100 ms without a row is tracking
 // lost, not a dropped sample or two.
 constexpr double kDefaultTakeMaxGapSeconds = 0.1;
+
+// The cues of the track the animation misses (mien_lipsync_check); a bad track or mapping is
+// the input's error.
+json check_lipsync(mien_model* model, const CheckSettings& settings) {
+    const double start = settings.lipsync_start.value_or(model->requirements->time_origin);
+    const char* out = nullptr;
+    if (mien_lipsync_check(model, settings.lipsync_track.c_str(), settings.lipsync_map.c_str(), start, &out) != MIEN_OK)
+        throw InputError(fmt::format("bad lip-sync track or mapping: {}", mien_last_error()));
+    return json::parse(out);
+}
 
 json check_take(const Take& take, const CheckSettings& settings, size_t& keys, bool last) {
     mien_model_options options;
@@ -708,7 +721,7 @@ json check_take(const Take& take, const CheckSettings& settings, size_t& keys, b
             check_options.gap_line = text.max_gap_line;
         }
     }
-    if (requirements == 0 && !settings.allow_empty)
+    if (requirements == 0 && !settings.allow_empty && settings.lipsync_track.empty())
         throw InputError("the requirement set is empty: the requirement files define no requirement, so nothing "
                          "would be checked (pass --allow-empty to accept that)");
     // A take's rows are samples: a long stretch without them is tracking lost. A scene's keys
@@ -739,6 +752,7 @@ json check_take(const Take& take, const CheckSettings& settings, size_t& keys, b
     expect(mien_requirements_json(model.get(), &requirement_list), "cannot list the requirements");
     result["requirements"] = json::parse(requirement_list)["requirements"];
     result["slider_check"] = settings.slider_check;
+    if (!settings.lipsync_track.empty()) result["lipsync"] = check_lipsync(model.get(), settings);
     timings.mark("checked");
     if (last && !kFreeLastModel) {
         (void)model.release();  // reclaimed when the process exits, right after the report
@@ -797,6 +811,18 @@ std::string violation_line(const json& v, double fps) {
                        unit, interval_text(v["allowed"]), unit);
 }
 
+// One line for the track, one per missed cue with the line of the track that poses it.
+void print_lipsync(const json& l) {
+    const json& checked = l["checked"];
+    fmt::print("  lip-sync {}: {} cues checked, {}\n", escape_invalid_utf8(l["track"].get<std::string>()), checked.size(),
+               l["missed"].get<size_t>() == 0 ? std::string("all shown") : fmt::format("{} missed", l["missed"].get<size_t>()));
+    for (const auto& note : l["notes"]) fmt::print("    note: {}\n", escape_invalid_utf8(note.get<std::string>()));
+    for (const auto& c : checked)
+        if (!c["met"].get<bool>())
+            fmt::print("    missed: line {} '{}' at {:.2f}-{:.2f} s: {}\n", c["line"].get<int>(), c["shape"].get<std::string>(),
+                       c["start"].get<double>(), c["end"].get<double>(), c["reason"].get<std::string>());
+}
+
 void print_summary(const InputResult& r, bool all) {
     if (r.status == "error") {
         std::fflush(stdout);
@@ -810,6 +836,7 @@ void print_summary(const InputResult& r, bool all) {
                violations.empty() ? std::string("PASS")
                                   : fmt::format("{} violation{}", violations.size(), violations.size() == 1 ? "" : "s"));
     for (const auto& note : r.take.notes) fmt::print("  note: {}\n", escape_invalid_utf8(note));
+    if (r.check.contains("lipsync")) print_lipsync(r.check["lipsync"]);
     if (const size_t across = r.check.value("across_gaps", size_t{0}); across > 0)
         fmt::print("  note: {} rate constraint{} across tracking gaps not evaluated (the keys on both sides of a gap are "
                    "not motion)\n",
@@ -899,6 +926,7 @@ json input_json(const InputResult& r) {
                   {"value", "the shape key's own units"}};
     j["violation_count"] = r.check["violations"].size();
     j["violations"] = r.check["violations"];
+    if (r.check.contains("lipsync")) j["lipsync"] = r.check["lipsync"];
     return j;
 }
 
@@ -932,7 +960,8 @@ void check_input(InputResult& r, const InputSettings& settings, bool last) {
             timings.mark("read export of " + r.path);
         }
         r.check = check_take(r.take, settings.check, r.keys, last);
-        r.status = r.check["violations"].empty() ? "pass" : "violations";
+        const bool missed = r.check.contains("lipsync") && r.check["lipsync"]["missed"].get<size_t>() > 0;
+        r.status = r.check["violations"].empty() && !missed ? "pass" : "violations";
     } catch (const InputError& e) {
         r.status = "error";
         r.error = e.what();
@@ -1030,6 +1059,12 @@ int mien_check_main(int argc, char** argv) {
     app.add_option("--expressions", expressions_option,
                    "the expression library (a folder of expression files, or one file) that expression-scope "
                    "requirements refer to (default: the library installed with mien-check)");
+    app.add_option("--lipsync", settings.lipsync_track,
+                   "speech timing track whose cues the animation must show (Rhubarb .tsv/.json/.xml, Papagayo "
+                   ".pgo/.pg2, Moho .dat); missed cues count as violations");
+    app.add_option("--lipsync-map", settings.lipsync_map, "lip-sync mapping file (TOML, e.g. lipsync/default.toml)");
+    app.add_option("--lipsync-start", settings.lipsync_start,
+                   "the frame the track's 0 s falls on (default: the time origin, frame 1 of a .csv take, 0 of a .blend)");
     app.add_flag("--allow-empty", settings.allow_empty,
                  "accept requirement files that define no requirement (by default an empty set is an error)");
     app.add_flag("--no-slider-check", no_slider_check,
@@ -1041,7 +1076,11 @@ int mien_check_main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
         if (batch.gate) return mien::tools::run_gate(inputs, batch);
-        if (requirement_files.empty()) throw CLI::RequiredError("--requirements");
+        if (requirement_files.empty() && settings.lipsync_track.empty()) throw CLI::RequiredError("--requirements");
+        if (!settings.lipsync_track.empty() && settings.lipsync_map.empty()) throw CLI::RequiredError("--lipsync-map");
+        for (const std::string* f : {&settings.lipsync_track, &settings.lipsync_map})
+            if (!f->empty() && !fs::is_regular_file(*f))
+                throw std::runtime_error(fmt::format("cannot read lip-sync file {}: no such file", escape_invalid_utf8(*f)));
         inputs = mien::tools::expand_inputs(inputs);
         mien::tools::refuse_output_over_input("--junit", batch.junit, inputs);
     } catch (const CLI::CallForHelp& e) {

@@ -215,7 +215,7 @@ toml::table cue_requirement(const Model& model, const Track& track, const Planne
         }
         constraints.push_back(fmt::format("{}.v - {}.v in {}", jaw, lips, range_text(0, timing.closed_tolerance)));
     }
-    return toml::table{{"name", fmt::format("cue {} '{}' at {:.2f} s", cue.line, cue.shape, cue.start)},
+    return toml::table{{"name", fmt::format("cue {} '{}' at {:.2f} s (line {})", p.cue + 1, cue.shape, cue.start, cue.line)},
                        {"description", fmt::format("{}:{}: the peak of {} inside the cue ({:.3f}-{:.3f} s) within {:.0f} ms",
                                                    track.origin, cue.line, m.expression, cue.start, cue.end,
                                                    timing.tolerance * 1000)},
@@ -233,7 +233,7 @@ toml::table transition_requirement(const Model& model, const Track& track, const
                     {"S", cp_ref(model, v.first)}};
     toml::array constraints{fmt::format("B.t - A.t >= {:g}", hold_frames), "S.t - A.t >= 0",
                             fmt::format("E.t - S.t <= {:.6g}", coarticulation_frames)};
-    return toml::table{{"name", fmt::format("hold before cue {} '{}'", cue.line, cue.shape)},
+    return toml::table{{"name", fmt::format("hold before cue {} '{}' (line {})", p.cue + 1, cue.shape, cue.line)},
                        {"description", "the minimum hold between mouth shapes, and how far neighbouring visemes overlap"},
                        {"scope", "local"},
                        {"cps", std::move(cps)},
