@@ -80,12 +80,4 @@ class MIEN_OT_lipsync_remove(bpy.types.Operator):
 
 classes = (MIEN_OT_lipsync_load, MIEN_OT_lipsync_remove)
 
-
-def register():
-    for c in classes:
-        bpy.utils.register_class(c)
-
-
-def unregister():
-    for c in reversed(classes):
-        bpy.utils.unregister_class(c)
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -39,12 +39,4 @@ class MIEN_PT_lipsync(ui._SessionPanel, bpy.types.Panel):
 
 classes = (MIEN_PT_lipsync, ui._dopesheet_variant(MIEN_PT_lipsync))
 
-
-def register():
-    for c in classes:
-        bpy.utils.register_class(c)
-
-
-def unregister():
-    for c in reversed(classes):
-        bpy.utils.unregister_class(c)
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -11,6 +11,11 @@ foreach(group CsvTests RobustTests BadInputTests BlendTests)
     TIMEOUT 600)
 endforeach()
 set_tests_properties(check.mien_check.BlendTests check.mien_check.BadInputTests PROPERTIES LABELS "check;blender")
+add_test(NAME check.mien_check.LipsyncTests
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tests/check/test_lipsync_check.py)
+set_tests_properties(check.mien_check.LipsyncTests PROPERTIES
+  ENVIRONMENT "MIEN_CHECK=$<TARGET_FILE:mien-check>;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+  LABELS "check" TIMEOUT 300)
 
 # mien-check on .blend files read by each bpy build (tests/bpy/versions.txt) through its
 # launcher, and the Check tests' scenes made there too.
