@@ -28,6 +28,8 @@ install(FILES $<TARGET_FILE:mien> DESTINATION ${MIEN_ADDON_INSTALL_DIR}/mien/lib
 if(EXISTS ${PROJECT_SOURCE_DIR}/expressions)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/expressions/
     DESTINATION ${MIEN_ADDON_INSTALL_DIR}/mien/expressions COMPONENT addon)
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/lipsync/
+    DESTINATION ${MIEN_ADDON_INSTALL_DIR}/mien/lipsync-maps COMPONENT addon)
 endif()
 
 # The staged copy (for Blender and the zip) drops the debug information (3 MB instead of 12).

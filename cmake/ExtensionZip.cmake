@@ -31,6 +31,9 @@ endif()
 file(COPY "${ADDON_DIR}/" DESTINATION "${root}"
   PATTERN "__pycache__" EXCLUDE PATTERN "*.pyc" EXCLUDE PATTERN "lib" EXCLUDE)
 file(COPY "${EXPRESSIONS_DIR}/" DESTINATION "${root}/expressions")
+if(EXISTS "${EXPRESSIONS_DIR}/../lipsync")
+  file(COPY "${EXPRESSIONS_DIR}/../lipsync/" DESTINATION "${root}/lipsync-maps")  # the lip-sync mappings
+endif()
 file(MAKE_DIRECTORY "${root}/lib")
 foreach(library name IN ZIP_LISTS LIBRARIES LIBRARY_NAMES)
   if(NOT EXISTS "${library}")

@@ -19,7 +19,7 @@ STRIP_PREFIX = "Mien lip-sync: "
 def default_mapping():
     """The shipped mapping: beside the add-on in the extension, in the source tree otherwise."""
     here = os.path.dirname(os.path.abspath(__file__))
-    for path in (os.path.join(here, "lipsync", "default.toml"),
+    for path in (os.path.join(here, "lipsync-maps", "default.toml"),
                  os.path.join(here, "..", "..", "lipsync", "default.toml")):
         if os.path.isfile(path):
             return os.path.normpath(path)

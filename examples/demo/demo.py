@@ -119,7 +119,7 @@ def main():
     plot.plot_channels(result.pop("plot_channels"), curves, FPS,
                        (scene.frame_start, scene.frame_end), marker_frame=frame,
                        title="Mien demo: shape-key curves, keys and their feasible values",
-                       actions=result.get("plot_actions", ()))
+                       actions=result.get("plot_actions", ()), cues=result.pop("plot_cues", ()))
     result["plot"] = curves
     timer.step("plot")
 

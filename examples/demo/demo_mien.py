@@ -21,21 +21,24 @@ REQUIREMENT_FILES = [
 ]
 
 # The timeline of shot 12 (6 s at 30 fps): she listens (a blink, raised brows, another blink),
-# then answers (an "aa" mouth shape) with a broad smile, blinks, and ends on a happy face.
+# then answers with a broad smile ("Yes, I'd love to": the lip-sync track below), blinks, and
+# ends on a happy face.
 # (expression, start in seconds, variant, seed, intensity)
 TIMELINE = [
     ("blink", 0.30, "DEFAULT", 0, 1.0),
     ("brow_raise", 0.90, "RANDOM", 7, 0.8),
     ("blink", 2.00, "RANDOM", 3, 1.0),
-    ("viseme_aa", 2.55, "DEFAULT", 0, 0.7),
     ("broad_smile", 3.10, "DEFAULT", 0, 1.0),
     ("blink", 4.20, "RANDOM", 4, 1.0),
     ("wink", 5.20, "DEFAULT", 0, 1.0),
 ]
 
+# Her answer's timing track (Rhubarb TSV, written for the demo): its 0 s is the shot's frame 1.
+LIPSYNC_TRACK = "examples/demo/line.tsv"
+
 PLOT_CHANNELS = [
     "mouthSmileLeft", "mouthSmileRight", "cheekSquintLeft", "eyeBlinkLeft", "eyeBlinkRight",
-    "browInnerUp", "browOuterUpLeft", "browOuterUpRight", "jawOpen",
+    "browInnerUp", "browOuterUpLeft", "browOuterUpRight", "jawOpen", "mouthClose", "mouthFunnel",
 ]
 
 
@@ -111,6 +114,11 @@ def run(scene, head, repo, out, timer):
                          "intensity": intensity})
     sessions.flush()
     timer.step("lay %d expressions" % len(inserted))
+    _call(bpy.ops.mien.lipsync_load, "loading the lip-sync track",
+          filepath=os.path.join(repo, LIPSYNC_TRACK), start_frame=1)
+    from mien import lipsync
+    (line,) = lipsync.tracks(s.key)
+    timer.step("lip-sync: %d visemes" % line["actions"])
 
     _call(bpy.ops.mien.check, "Check Requirements")
     panel_violations = len(props.violations)
@@ -138,6 +146,10 @@ def run(scene, head, repo, out, timer):
         "smile_frame": smile_frame,
         "plot_channels": channels,
         "plot_actions": spans,
+        "lipsync": {"track": LIPSYNC_TRACK, "set": line["set"], "visemes": line["actions"],
+                    "counts": line["counts"]},
+        "plot_cues": [(c["frame_start"], c["frame_end"], c["shape"]) for c in line["cues"]
+                      if c["status"] == "kept"],
     }
 
 

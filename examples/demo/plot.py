@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 
-def plot_channels(channels, path, fps, frame_range, marker_frame=None, title=None, actions=()):
+def plot_channels(channels, path, fps, frame_range, marker_frame=None, title=None, actions=(),
+                  cues=()):
     """Write a PNG with one row per channel.
 
     channels: list of dicts with
@@ -15,6 +16,8 @@ def plot_channels(channels, path, fps, frame_range, marker_frame=None, title=Non
                   other keys are held (the band the add-on draws), or None
         domain    (lo, hi) of the channel's value domain
     actions: [(start_frame, end_frame, label)] of the expression actions, drawn as spans.
+    cues: [(start_frame, end_frame, shape)] of a lip-sync track, drawn as labelled bands on the
+          mouth rows (jaw*, mouth* other than smiles).
     """
     import matplotlib
     matplotlib.use("Agg")
@@ -41,6 +44,12 @@ def plot_channels(channels, path, fps, frame_range, marker_frame=None, title=Non
                                        fill=False, edgecolor=colour, alpha=0.55, linewidth=0.7))
         for a0, a1, _label in actions:
             ax.axvspan(a0, a1, color="0.5", alpha=0.06, linewidth=0)
+        if cues and ch["name"].startswith(("jaw", "mouthClose", "mouthFunnel", "mouthPucker")):
+            for k, (c0, c1, shape) in enumerate(cues):
+                ax.axvspan(c0, c1, ymin=0.0, ymax=0.14, color=("tab:orange", "tab:olive")[k % 2],
+                           alpha=0.35, linewidth=0)
+                ax.text((c0 + c1) / 2, 0.02, shape, transform=ax.get_xaxis_transform(),
+                        ha="center", va="bottom", fontsize=6, color="0.15")
         ax.plot(ch["frames"], ch["values"], color=colour, linewidth=1.6, label="curve")
         if ch["keys"]:
             ax.plot([k[0] for k in ch["keys"]], [k[1] for k in ch["keys"]], "o", color=colour,
