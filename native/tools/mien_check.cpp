@@ -833,8 +833,9 @@ void print_summary(const InputResult& r, bool all) {
     std::string what = r.take.kind == "blend" ? fmt::format(" object {},", r.take.object) : std::string();
     fmt::print("{}:{} {} channels, {} keys, {} constraints checked: {}\n", escape_invalid_utf8(r.path), what, r.take.channels.size(), r.keys,
                r.check["checked"].get<size_t>(),
-               violations.empty() ? std::string("PASS")
-                                  : fmt::format("{} violation{}", violations.size(), violations.size() == 1 ? "" : "s"));
+               r.status == "pass"   ? std::string("PASS")
+               : violations.empty() ? std::string("lip-sync cues missed")
+                                    : fmt::format("{} violation{}", violations.size(), violations.size() == 1 ? "" : "s"));
     for (const auto& note : r.take.notes) fmt::print("  note: {}\n", escape_invalid_utf8(note));
     if (r.check.contains("lipsync")) print_lipsync(r.check["lipsync"]);
     if (const size_t across = r.check.value("across_gaps", size_t{0}); across > 0)

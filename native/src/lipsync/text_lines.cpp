@@ -2,7 +2,8 @@
 
 #include <charconv>
 #include <cmath>
-#include <cstdlib>
+#include <locale>
+#include <sstream>
 
 #include <fmt/format.h>
 
@@ -72,14 +73,13 @@ std::string_view trim(std::string_view s) {
 
 bool parse_number(std::string_view s, double& out) {
     if (s.empty() || s.size() > 64) return false;
-    // strtod (not from_chars) so that a locale is never involved: the C locale's "." is the
-    // only decimal point the tools write, and "C" is the default of every process here.
-    const std::string copy(s);
-    char* end = nullptr;
-    out = std::strtod(copy.c_str(), &end);
-    if (end != copy.c_str() + copy.size()) return false;
-    if (copy.find_first_of("xXnNiI") != std::string::npos) return false;  // hex, nan, inf
-    return std::isfinite(out);
+    if (s.find_first_not_of("0123456789+-.eE") != std::string_view::npos) return false;  // no hex, nan, inf
+    // A stream in the classic locale: "." is the decimal point whatever the host process (a
+    // Blender with a translated interface) set as its C locale.
+    std::istringstream in{std::string(s)};
+    in.imbue(std::locale::classic());
+    in >> out;
+    return in && in.peek() == std::char_traits<char>::eof() && std::isfinite(out);
 }
 
 bool parse_int(std::string_view s, long& out) {
