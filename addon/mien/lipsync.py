@@ -59,11 +59,12 @@ def load_track(s, scene, path, mapping, start_frame, choice=engine.CHOICE_DEFAUL
     sessions.flush()
     info = engine.lipsync_insert(s.model, path, mapping, start_frame, choice, seed)
     summary = _summary(info, mapping)
+    strip = place_sound(scene, path, summary)
     items = [t for t in tracks(s.key) if t["origin"] != summary["origin"]] + [summary]
     _store(s.key, items)
     s.model_changed()
     sessions.tag_redraw()
-    return summary, place_sound(scene, path, summary)
+    return summary, strip
 
 
 def remove_track(s, origin):
@@ -85,7 +86,8 @@ def sound_path(track_path, sound):
 
 def place_sound(scene, track_path, summary):
     """A sound strip at the track's start frame when the track names a sound file that exists
-    (an earlier strip of the same track is replaced)."""
+    (an earlier strip of the same track is replaced); None when there is none, or when this
+    Blender has no sound support (a bpy build without Audaspace)."""
     path = sound_path(track_path, summary.get("sound"))
     if not path:
         return None
@@ -96,4 +98,8 @@ def place_sound(scene, track_path, summary):
         strips.remove(old)
     used = {st.channel for st in strips}
     channel = next(c for c in range(1, 129) if c not in used)
-    return strips.new_sound(name, path, channel, int(round(summary["start_frame"])))
+    try:
+        return strips.new_sound(name, path, channel, int(round(summary["start_frame"])))
+    except RuntimeError as e:  # "Blender compiled without Audaspace support"
+        summary.setdefault("notes", []).append("no sound strip: %s" % e)
+        return None

@@ -112,9 +112,12 @@ def test_a_spoken_line_on_the_demo_head(enable, tmp_path):
     # The blink is where it was.
     assert [tuple(k.co) for k in fcurve(head, "eyeBlinkLeft").keyframe_points] == \
         [(40.0, 0.0), (43.0, 1.0), (46.0, 0.0)]
-    # The sound strip at the track's start.
-    strip = compat.sequencer_strips(bpy.context.scene)[lipsync.STRIP_PREFIX + "line.json"]
-    assert strip.frame_start == START
+    # The sound strip at the track's start (where this Blender has sound: bpy 4.2 has none).
+    strip = compat.sequencer_strips(bpy.context.scene).get(lipsync.STRIP_PREFIX + "line.json")
+    if bpy.app.build_options.audaspace:
+        assert strip is not None and strip.frame_start == START
+    else:
+        assert strip is None
 
     blend = str(tmp_path / "line.blend")
     bpy.ops.wm.save_as_mainfile(filepath=blend)
