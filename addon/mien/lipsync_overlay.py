@@ -10,6 +10,7 @@ from gpu_extras.batch import batch_for_shader
 from . import compat, engine, lipsync, sessions
 
 BAND_HEIGHT = 18  # pixels
+BAND_BOTTOM = 28  # pixels above the region's bottom: clear of the horizontal scroll bar
 KEPT_COLORS = ((0.30, 0.55, 0.95, 0.35), (0.20, 0.45, 0.85, 0.35))  # alternating
 DROPPED_COLOR = (0.5, 0.5, 0.5, 0.18)
 LABEL_COLOR = (1.0, 1.0, 1.0, 0.9)
@@ -51,7 +52,7 @@ def draw_callback():
         for x0, x1, color, label in cue_bands(items, to_x):
             if x1 < 0 or x0 > region.width:
                 continue
-            y0, y1 = 2, 2 + BAND_HEIGHT
+            y0, y1 = BAND_BOTTOM, BAND_BOTTOM + BAND_HEIGHT
             batch = batch_for_shader(shader, 'TRIS', {"pos": [(x0, y0), (x1, y0), (x1, y1),
                                                              (x0, y0), (x1, y1), (x0, y1)]})
             shader.bind()
