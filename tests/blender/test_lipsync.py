@@ -150,6 +150,16 @@ def test_removing_the_track_removes_its_keys_and_requirements(enable, tmp_path):
     assert bpy.ops.mien.lipsync_load(filepath=track, start_frame=START) == {'FINISHED'}
     (t,) = lipsync.tracks(head.data.shape_keys)
     assert len(s.model.requirements()["requirements"]) > before
+    # Saved and opened again: the track's requirements and actions come back with the file.
+    blend = str(tmp_path / "saved.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=blend)
+    sessions.drop_sessions()
+    name = head.name
+    bpy.ops.wm.open_mainfile(filepath=blend)
+    head = bpy.data.objects[name]
+    bpy.context.view_layer.objects.active = head
+    s = sessions.get_session()
+    assert len(s.model.actions()["actions"]) == t["actions"]
     assert bpy.ops.mien.lipsync_remove(origin=t["origin"]) == {'FINISHED'}
     assert lipsync.tracks(head.data.shape_keys) == []
     assert len(s.model.requirements()["requirements"]) == before
