@@ -10,7 +10,7 @@ from bpy.app.handlers import persistent
 
 from . import engine, persistence
 from .sessions import (drop_sessions, all_sessions, flush, get_session, other_slots_changed,
-                       settings_of, tag_redraw, target_object)
+                       resync_sessions, settings_of, tag_redraw, target_object)
 
 _status_clear_at = [0.0]
 
@@ -96,16 +96,15 @@ def _store_conflict(props, conflict):
 @persistent
 def on_undo_redo(*_args):
     # F-curve references are dead; the Key's state property came back with the data
-    drop_sessions()
+    resync_sessions()
 
 
 @persistent
 def on_redo(*_args):
-    drop_sessions()
     obj = target_object()
-    if obj is not None and engine.available():
-        if persistence.reapply_repair(obj.data.shape_keys):
-            print("Mien: redo brought back an edit Mien had repaired; the repair is shown again")
+    if obj is not None and engine.available() and get_session(obj=obj, create=False) is None:
+        persistence.reapply_repair(obj.data.shape_keys)
+    resync_sessions(redo=True)  # a session shows its own repairs again
 
 
 @persistent

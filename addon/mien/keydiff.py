@@ -129,6 +129,30 @@ def time_diff(exp_co, cur_co):
     return inserted, removed, common
 
 
+def common_ends(a, b):
+    """(keys equal at the start, keys equal at the end) of two key arrays of any lengths, found
+    by C-speed comparisons of their bytes; the two never overlap."""
+    ba, bb = a.tobytes(), b.tobytes()
+    w = 2 * a.itemsize
+    n = min(len(a), len(b)) // 2
+    head = _longest(n, lambda k: ba[:k * w] == bb[:k * w])
+    tail = _longest(n - head, lambda k: ba[len(ba) - k * w:] == bb[len(bb) - k * w:])
+    return head, tail
+
+
+def _longest(n, holds):
+    """The largest k <= n for which holds(k), given that holds(0) and holds(k) implies holds(j)
+    for every j < k (bisection)."""
+    lo, hi = 0, n + 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if holds(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
 def is_sorted_times(co):
     ts = co[0::2]
     return all(ts[i] < ts[i + 1] for i in range(len(ts) - 1))

@@ -34,11 +34,13 @@ def store_state(key, text):
 def digest_key(key):
     """Identity of the Key's key positions (not selection): to recognise a state on redo."""
     paths = curves.shape_key_curves(key)
-    parts = []
-    for kb in curves.channel_blocks(key):
-        fc = paths.get(curves.data_path(kb.name))
-        parts.append(b"-" if fc is None else curves.read_co(fc).tobytes())
-    return hash(b"|".join(parts))
+    fcs = (paths.get(curves.data_path(kb.name)) for kb in curves.channel_blocks(key))
+    return digest_of(None if fc is None else curves.read_co(fc) for fc in fcs)
+
+
+def digest_of(cos):
+    """digest_key() from the keys already read: one co array per channel, None for no curve."""
+    return hash(b"|".join(b"-" if co is None else co.tobytes() for co in cos))
 
 
 def remember_repair(key, before_digest, fcurves):
@@ -51,9 +53,12 @@ def remember_repair(key, before_digest, fcurves):
         _redo_repairs.pop(next(iter(_redo_repairs)))
 
 
-def reapply_repair(key):
-    """After redo: if this state is one Mien had repaired, show the repair again."""
-    hit = _redo_repairs.get((key.name, digest_key(key)))
+def reapply_repair(key, digest=None):
+    """After redo: if this state is one Mien had repaired, show the repair again. digest: the
+    state's digest_key(), when the keys have been read already."""
+    if not any(name == key.name for name, _digest in _redo_repairs):
+        return False
+    hit = _redo_repairs.get((key.name, digest_key(key) if digest is None else digest))
     if hit is None:
         return False
     data, state = hit
@@ -62,4 +67,5 @@ def reapply_repair(key):
         curves.write_full(fc, d)  # exactly as remembered: no FCurve.update()
     if state is not None:
         key[STATE_PROPERTY] = state
+    print("Mien: redo brought back an edit Mien had repaired; the repair is shown again")
     return True

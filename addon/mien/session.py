@@ -106,6 +106,7 @@ class Session:
         self.timings = []         # seconds spent per processed update (for the benchmark)
         self.last_state = None
         self.version = 0          # bumped whenever the good state changes (for drawing caches)
+        self.read_at_undo = False # Blender shows the good state, read after undo (resync.py)
         self.build()
 
     # ------------------------------------------------------------------ Blender access
@@ -146,6 +147,14 @@ class Session:
         ch.show_good(snap)
         for cp in snap.ids:
             self.cp_channel[cp] = i
+
+    def reload_channel(self, i):
+        """Load channel i again from its F-curve as build() does (its keys get new CPs)."""
+        ch = self.channels[i]
+        if ch.good is not None:
+            for cp in ch.good.ids:
+                self.cp_channel.pop(cp, None)
+        self._take_keys(i, read_snap(ch.fcurve, ()))
 
     def _restore_state(self, text, what):
         try:

@@ -1,14 +1,15 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The sessions of the open file, one per Key datablock, and the scene settings they work under.
 
-Everything that needs the session of the active object asks get_session(); undo, redo, loading
-a file and reloading the library drop them all (drop_sessions), and the next use builds them
-again from the curves and the state saved on the Key.
+Everything that needs the session of the active object asks get_session(); loading a file and
+reloading the library drop them all (drop_sessions), and the next use builds them again from the
+curves and the state saved on the Key. Undo and redo keep each session that resync.py can bring
+in line with the restored curves and state, and drop the others.
 """
 
 import bpy
 
-from . import compat, engine
+from . import compat, engine, resync
 from .session import Session
 
 _sessions = {}   # Key datablock name -> Session
@@ -91,6 +92,30 @@ def drop_sessions():
         s.forget_pending()
     _sessions.clear()
     _other_digests.clear()
+
+
+def resync_sessions(redo=False):
+    """After undo or redo: keep the sessions that match the restored data again (resync.py),
+    drop the others. redo: show the repairs Mien remembered for redo again first."""
+    for name, s in list(_sessions.items()):
+        try:
+            kept = resync.after_undo(s, redo)
+        except (engine.MienError, ReferenceError, RuntimeError) as e:
+            print("Mien: the session of %s is built again after undo: %s" % (name, e))
+            kept = False
+        if not kept:
+            s.forget_pending()
+            del _sessions[name]
+    _other_digests.clear()
+    if _sessions and not bpy.app.timers.is_registered(_undo_read_done):
+        bpy.app.timers.register(_undo_read_done, first_interval=0.0)
+
+
+def _undo_read_done():
+    """The event loop went on after undo or redo: what resync read may be out of date now."""
+    for s in _sessions.values():
+        s.read_at_undo = False
+    return None
 
 
 def all_sessions():

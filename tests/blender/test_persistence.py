@@ -73,15 +73,20 @@ def test_withdrawn_set_stays_withdrawn(enable):
     assert keys(obj, "JawOpen")[1] == (10.0, pytest.approx(0.95))
 
 
-def test_session_rebuilt_after_undo_handler(enable):
-    """undo_post drops sessions (F-curve references are dead); the next use re-resolves by name."""
+def test_session_after_undo_handler(enable):
+    """undo_post re-resolves the F-curves by name (the references are dead after undo) and keeps
+    a session whose keys and state are still the Key's; a state it does not have drops it, and
+    the next use builds it from the state on the Key."""
     obj = make_face({"JawOpen": [(1, 0.0), (10, 0.2)]})
     s = enable()
     load_requirements(s, REQ)
     handlers.on_undo_redo()
+    assert sessions.all_sessions() == [s]
+    assert s.channels[0].fcurve == fcurve(obj, "JawOpen")
+    s.model.requirements_load_string(REQ.replace("jaw range", "jaw range 2"), "other.toml")
+    handlers.on_undo_redo()
     assert sessions.all_sessions() == []
     s2 = sessions.get_session()
-    assert s2 is not s
     assert [r["name"] for r in s2.model.requirements()["requirements"]] == ["jaw range"]
     assert s2.channels[0].fcurve == fcurve(obj, "JawOpen")
 

@@ -1,0 +1,264 @@
+"""What Mien adds to everything around a drag, in real Blender, on long Live Link Face takes.
+
+  blender -b --factory-startup --python tests/bench/blender_costs_bench.py -- \
+      [--addon DIR] [--takes long,x4] [--repeat 3]
+
+Takes: "long" is the two real captures one after the other (facial_30fps.blend, then
+apfel_30fps.blend one second later: 52 channels, 3804 keys each, 128 s); "x4" is the facial
+take repeated four times (52 x 7652 keys). Both get the requirements of
+examples/requirements/livelinkface-take.toml and are repaired first. Measured, as Mien's own
+handler time (the depsgraph, undo and redo handlers and the session use right after, where a
+dropped session is built again):
+  enforcement on      the first session (no state on the Key yet), and again with the take's
+                      requirements saved on the Key (as when a file is opened)
+  drag                its first mouse move, the median of the further moves, the commit
+  delete / insert     ten keys deleted in one update, ten inserted (per key)
+  undo / redo         Ctrl+Z and Ctrl+Shift+Z of that drag and of that delete (bpy.ops.ed.undo
+                      with the steps pushed as Blender's UI pushes them); Blender's own part is
+                      the operator's time minus Mien's
+--addon picks the add-on folder to measure (another checkout's, to compare old and new in one
+series with the same libmien: MIEN_LIBRARY).
+"""
+import argparse
+import array
+import os
+import statistics
+import sys
+import time
+
+import bpy
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+DATA = os.path.join(ROOT, "..", "shared", "data", "livelinkface")
+argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+ap = argparse.ArgumentParser()
+ap.add_argument("--addon", default=os.path.join(ROOT, "addon"))
+ap.add_argument("--data", default=DATA)
+ap.add_argument("--requirements", default=os.path.join(ROOT, "examples", "requirements",
+                                                       "livelinkface-take.toml"))
+ap.add_argument("--takes", default="long,x4")
+ap.add_argument("--repeat", type=int, default=3, help="undo/redo rounds per take")
+ap.add_argument("--profile", action="store_true", help="print where undo and redo spend their time")
+args = ap.parse_args(argv)
+sys.path.insert(0, os.path.abspath(args.addon))
+
+import mien  # noqa: E402
+from mien import compat, engine, handlers, sessions  # noqa: E402
+
+if not hasattr(bpy.types.Scene, "mien"):
+    mien.register()
+if not engine.available():
+    print("bench: " + engine.load_error())
+    sys.exit(2)
+
+# ---------------------------------------------------------------------- Mien's handler time
+mien_time = [0.0]
+
+
+def _timed(fn):
+    @bpy.app.handlers.persistent  # stays registered across open_mainfile, like Mien's own
+    def wrapper(*a):
+        t = time.perf_counter()
+        try:
+            return fn(*a)
+        finally:
+            mien_time[0] += time.perf_counter() - t
+    return wrapper
+
+
+for name, fn in handlers.HANDLERS:
+    lst = getattr(bpy.app.handlers, name)
+    lst[lst.index(fn)] = _timed(fn)
+
+
+def mien_part(action):
+    """(Mien's seconds, wall seconds) of action() followed by the session's next use."""
+    mien_time[0] = 0.0
+    t = time.perf_counter()
+    action()
+    wall = time.perf_counter() - t
+    t = time.perf_counter()
+    sessions.get_session()  # the panel's first draw after undo: a dropped session is built here
+    use = time.perf_counter() - t
+    return mien_time[0] + use, wall + use
+
+
+def update():
+    bpy.context.view_layer.update()
+
+
+# ---------------------------------------------------------------------- takes
+def fcurves(obj):
+    return {fc.data_path: fc for fc in compat.key_fcurves(obj.data.shape_keys)}
+
+
+def read_co(fc):
+    co = array.array("f", bytes(8 * len(fc.keyframe_points)))
+    fc.keyframe_points.foreach_get("co", co)
+    return co
+
+
+def set_keys(fc, co):
+    kp = fc.keyframe_points
+    kp.clear()
+    kp.add(len(co) // 2)
+    kp.foreach_set("co", co)
+    kp.foreach_set("interpolation", [1] * (len(co) // 2))  # LINEAR, as in the takes
+    fc.update()
+
+
+def build_take(kind):
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(args.data, "facial_30fps.blend"))
+    sessions.drop_sessions()
+    obj = bpy.data.objects["LLF_Face"]
+    bpy.context.view_layer.objects.active = obj
+    if kind == "long":
+        with bpy.data.libraries.load(os.path.join(args.data, "apfel_30fps.blend")) as (src, dst):
+            dst.objects = ["LLF_Face"]
+        other = fcurves(dst.objects[0])
+    for path, fc in fcurves(obj).items():
+        co = read_co(fc)
+        span = co[-2] - co[0] + 1.0
+        out = array.array("f", co)
+        parts = [read_co(other[path])] if kind == "long" else [co] * 3
+        shift = span + (30.0 if kind == "long" else 0.0)
+        for c, part in enumerate(parts):
+            base = part[0] - (co[0] + (c + 1) * shift)
+            out.extend(x - base if i % 2 == 0 else x for i, x in enumerate(part))
+        kbs = obj.data.shape_keys.key_blocks
+        kb = kbs[path.split('"')[1]]
+        for i in range(1, len(out), 2):  # the captures' few values above 1.0 into the slider range
+            out[i] = min(max(out[i], kb.slider_min), kb.slider_max)
+        set_keys(fc, out)
+    if kind == "long":
+        bpy.data.objects.remove(dst.objects[0])
+    deselect_all(obj)
+    return obj
+
+
+def deselect_all(obj):
+    for fc in fcurves(obj).values():
+        n = len(fc.keyframe_points)
+        for prop in ("select_control_point", "select_left_handle", "select_right_handle"):
+            fc.keyframe_points.foreach_set(prop, [False] * n)
+
+
+def ms(x):
+    return "%.1f" % (1000 * x)
+
+
+# ---------------------------------------------------------------------- steps
+def enforcement_on(obj):
+    scene = bpy.context.scene
+    scene.mien.window = 24
+    t = time.perf_counter()
+    scene.mien.enabled = True
+    first = time.perf_counter() - t
+    s = sessions.get_session()
+    s.model.requirements_load_file(args.requirements)
+    edit = s.model.solve(engine.CHOICE_BEST, 0)
+    s.apply_edit(edit)
+    scene.mien.enabled = False
+    t = time.perf_counter()
+    scene.mien.enabled = True
+    again = time.perf_counter() - t
+    return first, again
+
+
+def drag(obj, channel, index, moves=40):
+    deselect_all(obj)
+    fc = fcurves(obj)['key_blocks["%s"].value' % channel]
+    k = fc.keyframe_points[index]
+    k.select_control_point = True
+    co, hl, hr = tuple(k.co), tuple(k.handle_left), tuple(k.handle_right)
+    update()
+    per = []
+    for m in range(1, moves + 1):
+        dv = 0.01 * m
+        k.co = (co[0], co[1] + dv)
+        k.handle_left = (hl[0], hl[1] + dv)
+        k.handle_right = (hr[0], hr[1] + dv)
+        mien_time[0] = 0.0
+        update()
+        per.append(mien_time[0])
+    t = time.perf_counter()
+    sessions.flush()
+    commit = time.perf_counter() - t
+    return per[0], statistics.median(per[1:]), commit
+
+
+def delete_keys(obj, channel, frames):
+    fc = fcurves(obj)['key_blocks["%s"].value' % channel]
+    kp = fc.keyframe_points
+    for f in sorted(frames, reverse=True):
+        j = next(j for j, k in enumerate(kp) if k.co[0] == f)
+        kp.remove(kp[j], fast=True)
+    mien_time[0] = 0.0
+    update()
+    return mien_time[0] / len(frames)
+
+
+def insert_keys(obj, channel, frames):
+    kb = obj.data.shape_keys.key_blocks[channel]
+    for f in frames:
+        kb.value = 0.1
+        kb.keyframe_insert("value", frame=f)
+    mien_time[0] = 0.0
+    update()
+    return mien_time[0] / len(frames)
+
+
+def undo_redo(rounds):
+    out = {"undo": [], "redo": [], "undo_wall": [], "redo_wall": []}
+    prof = None
+    if args.profile:
+        import cProfile
+        prof = cProfile.Profile()
+    for _ in range(rounds):
+        for what, op in (("undo", bpy.ops.ed.undo), ("redo", bpy.ops.ed.redo)):
+            mien_s, wall = prof.runcall(mien_part, op) if prof else mien_part(op)
+            update()
+            out[what].append(mien_s)
+            out[what + "_wall"].append(wall)
+    if prof is not None:
+        import pstats
+        pstats.Stats(prof).sort_stats("cumtime").print_stats(25)
+    return out
+
+
+def bench(kind):
+    obj = build_take(kind)
+    n = len(next(iter(fcurves(obj).values())).keyframe_points)
+    first_on, again_on = enforcement_on(obj)
+    print("%s: 52 x %d keys; enforcement on %s ms, again with the requirements on the Key %s ms"
+          % (kind, n, ms(first_on), ms(again_on)), flush=True)
+    bpy.ops.ed.undo_push(message="ready")
+    first, move, commit = drag(obj, "JawOpen", n // 2)
+    bpy.ops.ed.undo_push(message="Move Keyframes")
+    print("  drag: first move %s ms, further moves median %s ms, commit %s ms"
+          % (ms(first), ms(move), ms(commit)), flush=True)
+    u = undo_redo(args.repeat)
+    print("  undo of the drag: Mien %s ms (whole undo %s ms); redo: Mien %s ms (whole %s ms)" % (
+        "/".join(ms(x) for x in u["undo"]), "/".join(ms(x) for x in u["undo_wall"]),
+        "/".join(ms(x) for x in u["redo"]), "/".join(ms(x) for x in u["redo_wall"])), flush=True)
+    frames = [float(int(n // 3 + 25 * j)) for j in range(10)]
+    per_del = delete_keys(obj, "MouthSmileLeft", frames)
+    bpy.ops.ed.undo_push(message="Delete Keyframes")
+    d = undo_redo(args.repeat)
+    per_ins = insert_keys(obj, "MouthSmileLeft", frames)
+    bpy.ops.ed.undo_push(message="Insert Keyframes")
+    print("  delete 10 keys: %s ms per key; insert 10: %s ms per key" % (ms(per_del), ms(per_ins)))
+    print("  undo of the delete: Mien %s ms (whole undo %s ms); redo: Mien %s ms (whole %s ms)" % (
+        "/".join(ms(x) for x in d["undo"]), "/".join(ms(x) for x in d["undo_wall"]),
+        "/".join(ms(x) for x in d["redo"]), "/".join(ms(x) for x in d["redo_wall"])), flush=True)
+    print("RESULT %s on %s %s first-move %s move %s commit %s delete/key %s insert/key %s "
+          "undo %s redo %s undo-delete %s redo-delete %s" % (
+              kind, ms(first_on), ms(again_on), ms(first), ms(move), ms(commit), ms(per_del),
+              ms(per_ins), ms(statistics.median(u["undo"])), ms(statistics.median(u["redo"])),
+              ms(statistics.median(d["undo"])), ms(statistics.median(d["redo"]))), flush=True)
+
+
+print("add-on: %s, library: %s" % (os.path.abspath(args.addon), engine.library_path()))
+for kind in args.takes.split(","):
+    bench(kind)
