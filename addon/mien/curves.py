@@ -53,11 +53,11 @@ def shape_key_curves(key):
 
 
 def floats(n):
-    return array.array("f", bytes(4 * n))
+    return array.array("f", [0.0]) * n  # repetition: no zeroed bytes object made first
 
 
 def flags(n):
-    return array.array("b", bytes(n))
+    return array.array("b", [0]) * n
 
 
 def read_co(fc):

@@ -154,8 +154,17 @@ def _longest(n, holds):
 
 
 def is_sorted_times(co):
-    ts = co[0::2]
-    return all(ts[i] < ts[i + 1] for i in range(len(ts) - 1))
+    """The keys' times strictly increase (at C speed: sorting sorted data is one pass)."""
+    ts = co[0::2].tolist()
+    return ts == sorted(ts) and len(set(ts)) == len(ts)
+
+
+def same_keys(times, values, co):
+    """The times and values (doubles, e.g. the engine's CPs) are the keys co as Blender stores
+    them (float32), compared at C speed."""
+    return (len(times) == len(co) // 2
+            and array.array("f", times).tobytes() == co[0::2].tobytes()
+            and array.array("f", values).tobytes() == co[1::2].tobytes())
 
 
 def f32(x):

@@ -57,23 +57,14 @@ def selection_overlay(s):
             t, v = p.result.get(cp, p.start[cp])
             grabbed.append((cp, t, v))
         return grabbed, p.bands, p.statuses or {}
-    cps = s.selected_cps()
+    cps = s.selected_cps(selected_curves=True)  # read on every redraw: one flag per curve
     key = (s.version, tuple(cps[:MAX_SELECTED_FOR_BANDS + 1]))
     if _cache["sel"] != key:
         _cache["sel"] = key
         _cache["bands"] = None
         _cache["statuses"] = None
         if 0 < len(cps) <= MAX_SELECTED_FOR_BANDS:
-            flags, window = s.policy()
-            try:
-                edit = s.model.drag_begin(cps, flags, window)
-                try:
-                    _cache["bands"] = edit.feasible()
-                    _cache["statuses"] = edit.statuses()
-                finally:
-                    edit.cancel()
-            except engine.MienError as e:  # no bands for this selection (asked once per change)
-                print("Mien overlay: the feasible ranges of the selected keys: %s" % e.message)
+            _find_bands_after_redraw(s, cps, key)
     if _cache["bands"] is None:
         return [], [], {}
     grabbed = []
@@ -81,6 +72,32 @@ def selection_overlay(s):
         t, v = s.channel_of_cp(cp).good.pos(cp)
         grabbed.append((cp, t, v))
     return grabbed, _cache["bands"], _cache["statuses"] or {}
+
+
+def _find_bands_after_redraw(s, cps, key):
+    """The bands of a new selection are found right after the redraw that saw it (a
+    mien_drag_begin costs as much as a drag's first move), so no redraw waits for them; the
+    next redraw draws them."""
+    session = weakref.ref(s)
+
+    def find():
+        s = session()
+        if s is None or _cache["sel"] != key or s.pending is not None:
+            return None  # the selection or the model changed meanwhile: a later redraw asks
+        flags, window = s.policy()
+        try:
+            edit = s.model.drag_begin(cps, flags, window)
+            try:
+                _cache["bands"] = edit.feasible()
+                _cache["statuses"] = edit.statuses()
+            finally:
+                edit.cancel()
+        except engine.MienError as e:  # no bands for this selection (asked once per change)
+            print("Mien overlay: the feasible ranges of the selected keys: %s" % e.message)
+        sessions.tag_redraw()
+        return None
+
+    bpy.app.timers.register(find, first_interval=0.0)
 
 
 def insertion_overlay(s, context):

@@ -17,8 +17,6 @@ builds it from scratch.
 Nothing here writes a curve: Blender's undo restored them exactly, and they stay so.
 """
 
-import array
-
 from . import curves, engine, keydiff, persistence
 from .session import read_snap
 
@@ -106,12 +104,6 @@ def _edit_model(s, changed):
     return touched
 
 
-def _same_keys(ts, vs, co):
-    """The model's times and values ts, vs are the keys co, as Blender stores them (float32)."""
-    return (len(ts) == len(co) // 2 and array.array("f", ts).tobytes() == co[0::2].tobytes()
-            and array.array("f", vs).tobytes() == co[1::2].tobytes())
-
-
 def _take_back(s, changed):
     """Make the model's CPs of the changed channels Blender's keys: by edits where they give
     exactly those keys, by a reload of the channel where not (named in `reloaded`)."""
@@ -128,7 +120,7 @@ def _take_back(s, changed):
         if co is None:
             co = curves.read_co(ch.fcurve)
         ids, ts, vs = s.model.channel_get_cps(ch.cid)
-        if _same_keys(ts, vs, co):
+        if keydiff.same_keys(ts, vs, co):
             if ch.good is not None and ids == ch.good.ids and keydiff.same(co, ch.good.co):
                 continue
             for cp in ch.good.ids if ch.good is not None else ():

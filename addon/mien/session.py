@@ -143,10 +143,19 @@ class Session:
     def _take_keys(self, i, snap):
         """The model's CPs of channel i become snap's keys; snap is the channel's good state."""
         ch = self.channels[i]
-        snap.renumber(self.model.channel_set_cps(ch.cid, list(snap.co[0::2]), list(snap.co[1::2])))
+        snap.renumber(self.model.channel_set_cps(ch.cid, array.array("d", snap.co[0::2]),
+                                                 array.array("d", snap.co[1::2])))
         ch.show_good(snap)
-        for cp in snap.ids:
-            self.cp_channel[cp] = i
+        self.cp_channel.update(dict.fromkeys(snap.ids, i))
+
+    def _read_sorted(self, i):
+        """Channel i's keys, sorted by time first where they are not."""
+        fc = self.channels[i].fcurve
+        snap = read_snap(fc, ())
+        if not keydiff.is_sorted_times(snap.co):
+            fc.update()  # sorts the keys (and recalculates handles)
+            snap = read_snap(fc, ())
+        return snap
 
     def reload_channel(self, i):
         """Load channel i again from its F-curve as build() does (its keys get new CPs)."""
@@ -179,10 +188,8 @@ class Session:
         for i, ch in enumerate(self.channels):
             if ch.fcurve is None:
                 continue
-            if not keydiff.is_sorted_times(curves.read_co(ch.fcurve)):
-                ch.fcurve.update()  # sorts the keys (and recalculates handles)
             try:
-                self._take_keys(i, read_snap(ch.fcurve, ()))
+                self._take_keys(i, self._read_sorted(i))
             except engine.MienError as e:
                 ch.error = e.message
                 errors.append("%s: %s" % (ch.name, e.message))
@@ -337,17 +344,14 @@ class Session:
         for i, ch in enumerate(self.channels):
             ids, ts, vs = self.model.channel_get_cps(ch.cid)
             g = ch.good
-            unchanged = g is not None and len(ids) == g.n and all(
-                keydiff.f32(t) == g.co[2 * j] and keydiff.f32(v) == g.co[2 * j + 1]
-                for j, (t, v) in enumerate(zip(ts, vs)))
+            unchanged = g is not None and keydiff.same_keys(ts, vs, g.co)
             if unchanged:
                 if ids != g.ids:
                     for cp in g.ids:
                         self.cp_channel.pop(cp, None)
                     g.renumber(ids)
                     ch.show_good(g)
-                    for cp in ids:
-                        self.cp_channel[cp] = i
+                    self.cp_channel.update(dict.fromkeys(ids, i))
                 continue
             if ids or g is not None:
                 self.sync_from_model(i)
@@ -398,12 +402,14 @@ class Session:
         self.save_state()
         return changes
 
-    def selected_cps(self):
-        """Selected keys of all mapped channels, as CP ids (in channel, time order)."""
+    def selected_cps(self, selected_curves=False):
+        """Selected keys of all mapped channels, as CP ids (in channel, time order).
+        selected_curves: of the selected F-curves only (an editor selects the curve of every
+        key it selects; reading one flag per curve is far cheaper than every key's)."""
         out = []
         self.resolve()
         for ch in self.channels:
-            if ch.fcurve is None or ch.shown is None:
+            if ch.fcurve is None or ch.shown is None or (selected_curves and not ch.fcurve.select):
                 continue
             sel = curves.read_sel(ch.fcurve)
             if len(sel) != ch.shown.n:

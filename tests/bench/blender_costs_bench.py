@@ -11,7 +11,8 @@ handler time (the depsgraph, undo and redo handlers and the session use right af
 dropped session is built again):
   enforcement on      the first session (no state on the Key yet), and again with the take's
                       requirements saved on the Key (as when a file is opened)
-  drag                its first mouse move, the median of the further moves, the commit
+  drag                its first mouse move, the median of the further moves, the commit once
+                      the transform is confirmed (what the commit timer does)
   delete / insert     ten keys deleted in one update, ten inserted (per key)
   undo / redo         Ctrl+Z and Ctrl+Shift+Z of that drag and of that delete (bpy.ops.ed.undo
                       with the steps pushed as Blender's UI pushes them); Blender's own part is
@@ -174,17 +175,26 @@ def drag(obj, channel, index, moves=40):
     co, hl, hr = tuple(k.co), tuple(k.handle_left), tuple(k.handle_right)
     update()
     per = []
+    prof = None
+    if args.profile:
+        import cProfile
+        prof = cProfile.Profile()
     for m in range(1, moves + 1):
         dv = 0.01 * m
         k.co = (co[0], co[1] + dv)
         k.handle_left = (hl[0], hl[1] + dv)
         k.handle_right = (hr[0], hr[1] + dv)
         mien_time[0] = 0.0
-        update()
+        prof.runcall(update) if prof and m == 1 else update()
         per.append(mien_time[0])
+    # the commit once the transform is confirmed, as the timer makes it (handlers._poll_pending)
+    s = sessions.get_session()
     t = time.perf_counter()
-    sessions.flush()
+    prof.runcall(s.commit_pending, True) if prof else s.commit_pending(True)
     commit = time.perf_counter() - t
+    if prof is not None:
+        import pstats
+        pstats.Stats(prof).sort_stats("tottime").print_stats(15)
     return per[0], statistics.median(per[1:]), commit
 
 
