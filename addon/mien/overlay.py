@@ -5,6 +5,7 @@ on the active channel (paper Figure 8). Drawn in (frame, value) coordinates (POS
 
 import bisect
 import math
+import time
 import weakref
 
 import bpy
@@ -25,12 +26,13 @@ REGION_COLOR = (0.25, 0.75, 1.0, 0.30)
 REGION_EDGE_COLOR = (0.35, 0.8, 1.0, 0.9)
 STUCK_COLOR = (1.0, 0.15, 0.15, 1.0)
 MAX_SELECTED_FOR_BANDS = 64
+BANDS_IN_REDRAW_SECONDS = 0.004  # bands found faster than this are found in the redraw itself
 MAX_REGION_FRAMES = 1200  # frames asked for at once; a wider view draws no insertion region
 REGION_BLOCK = 64  # frames: the asked range is padded and snapped to these, so small pans reuse it
 MAX_BLOCKING_POINTS = 4000  # keys drawn as blocking per redraw (visible part of grabbed channels)
 
 _handle = None
-_cache = {"sel": None, "bands": None, "statuses": None,
+_cache = {"sel": None, "bands": None, "statuses": None, "bands_seconds": 0.0,
           "region_key": None, "region_model": None, "region_span": None, "region": None,
           "region_status": ""}
 
@@ -64,7 +66,10 @@ def selection_overlay(s):
         _cache["bands"] = None
         _cache["statuses"] = None
         if 0 < len(cps) <= MAX_SELECTED_FOR_BANDS:
-            _find_bands_after_redraw(s, cps, key)
+            if _cache["bands_seconds"] <= BANDS_IN_REDRAW_SECONDS:
+                _find_bands(s, cps)
+            else:
+                _find_bands_after_redraw(s, cps, key)
     if _cache["bands"] is None:
         return [], [], {}
     grabbed = []
@@ -74,26 +79,34 @@ def selection_overlay(s):
     return grabbed, _cache["bands"], _cache["statuses"] or {}
 
 
+def _find_bands(s, cps):
+    """The feasible bands and statuses of the selected keys, into the cache (and how long the
+    engine took for them)."""
+    t = time.perf_counter()
+    flags, window = s.policy()
+    try:
+        edit = s.model.drag_begin(cps, flags, window)
+        try:
+            _cache["bands"] = edit.feasible()
+            _cache["statuses"] = edit.statuses()
+        finally:
+            edit.cancel()
+    except engine.MienError as e:  # no bands for this selection (asked once per change)
+        print("Mien overlay: the feasible ranges of the selected keys: %s" % e.message)
+    _cache["bands_seconds"] = time.perf_counter() - t
+
+
 def _find_bands_after_redraw(s, cps, key):
-    """The bands of a new selection are found right after the redraw that saw it (a
-    mien_drag_begin costs as much as a drag's first move), so no redraw waits for them; the
-    next redraw draws them."""
+    """Where the last bands took long (a long take: mien_drag_begin costs as much as a drag's
+    first move), a new selection's bands are found right after the redraw that saw it, so no
+    redraw waits for them; the next redraw draws them."""
     session = weakref.ref(s)
 
     def find():
         s = session()
         if s is None or _cache["sel"] != key or s.pending is not None:
             return None  # the selection or the model changed meanwhile: a later redraw asks
-        flags, window = s.policy()
-        try:
-            edit = s.model.drag_begin(cps, flags, window)
-            try:
-                _cache["bands"] = edit.feasible()
-                _cache["statuses"] = edit.statuses()
-            finally:
-                edit.cancel()
-        except engine.MienError as e:  # no bands for this selection (asked once per change)
-            print("Mien overlay: the feasible ranges of the selected keys: %s" % e.message)
+        _find_bands(s, cps)
         sessions.tag_redraw()
         return None
 
