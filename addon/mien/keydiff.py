@@ -116,16 +116,20 @@ def index_moves(exp_co, cur_co):
 
 def time_diff(exp_co, cur_co):
     """Keys inserted and removed, by time: (inserted current indices, removed expected indices,
-    pairs (expected index, current index) of keys present in both)."""
+    pairs (expected index, current index) of keys present in both). The keys equal at both ends
+    are matched at C speed; only those between are compared by time."""
+    head, tail = common_ends(exp_co, cur_co)
+    ne, nc = len(exp_co) // 2, len(cur_co) // 2
     et = {}
-    for i in range(len(exp_co) // 2):
+    for i in range(head, ne - tail):
         et.setdefault(exp_co[2 * i], i)
     ct = {}
-    for i in range(len(cur_co) // 2):
+    for i in range(head, nc - tail):
         ct.setdefault(cur_co[2 * i], i)
     inserted = [i for t, i in sorted(ct.items()) if t not in et]
     removed = [i for t, i in sorted(et.items()) if t not in ct]
-    common = [(et[t], ct[t]) for t in sorted(et) if t in ct]
+    common = ([(i, i) for i in range(head)] + [(et[t], ct[t]) for t in sorted(et) if t in ct]
+              + [(ne - tail + k, nc - tail + k) for k in range(tail)])
     return inserted, removed, common
 
 

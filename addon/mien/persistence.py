@@ -3,8 +3,9 @@
 
 The engine's state (requirements, their posed flags, expressions, actions, local constraints:
 mien_state_json) is an ID property of the Key, so it is saved with the file and Blender's undo
-brings it back with the curves. Undo, redo and loading a file drop the sessions (their F-curve
-references are dead); the next use builds them again from the curves and this property.
+brings it back with the curves. Loading a file drops the sessions; the next use builds them
+again from the curves and this property. Undo and redo keep a session when its model can take
+the restored keys back and then has this state (resync.py), and drop it otherwise.
 
 Redo needs one more thing. A one-shot edit (a typed value, an inserted or deleted key, a script)
 is repaired after Blender pushed its undo step, so that step holds the unrepaired curves and a

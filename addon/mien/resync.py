@@ -62,12 +62,10 @@ def _difference(g, co):
     if len(co) == len(g.co):
         moved = {g.ids[j]: (co[2 * j], co[2 * j + 1]) for j in keydiff.index_moves(g.co, co)}
         return [], [], moved
-    head, tail = keydiff.common_ends(g.co, co)
-    gm, cm = g.co[2 * head:len(g.co) - 2 * tail], co[2 * head:len(co) - 2 * tail]
-    ins, rem, common = keydiff.time_diff(gm, cm)
-    moved = {g.ids[head + a]: (cm[2 * b], cm[2 * b + 1]) for a, b in common
-             if gm[2 * a + 1] != cm[2 * b + 1]}
-    return [g.ids[head + j] for j in rem], [(cm[2 * j], cm[2 * j + 1]) for j in ins], moved
+    ins, rem, common = keydiff.time_diff(g.co, co)
+    moved = {g.ids[a]: (co[2 * b], co[2 * b + 1]) for a, b in common
+             if g.co[2 * a + 1] != co[2 * b + 1]}
+    return [g.ids[j] for j in rem], [(co[2 * j], co[2 * j + 1]) for j in ins], moved
 
 
 def _edit_model(s, changed):

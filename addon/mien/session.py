@@ -310,18 +310,23 @@ class Session:
         old = ch.good
         # the times the kept CPs have in Blender now (a moved CP is not a removed key)
         known = old.index if old is not None else {}
-        kept_times = {old.co[2 * known[cp]] for cp in ids if cp in known}
-        curves.remove_keys(fc, {keydiff.f32(t) for t in ts} | kept_times)
+        old_times = old.co[0::2] if old is not None else ()
+        kept_times = {old_times[known[cp]] for cp in ids if cp in known}
+        ts32, vs32 = array.array("f", ts), array.array("f", vs)  # as Blender will hold them
+        curves.remove_keys(fc, set(ts32) | kept_times)
         have = set(curves.read_co(fc)[0::2])
-        for cp, t, v in zip(ids, ts, vs):
-            if keydiff.f32(t) not in have and not (cp in known and old.co[2 * known[cp]] in have):
+        for cp, t, v, t32 in zip(ids, ts, vs, ts32):
+            if t32 not in have and not (cp in known and old_times[known[cp]] in have):
                 curves.insert_key(fc, t, v)
         fc.update()
         if len(fc.keyframe_points) != len(ids):
             curves.resize(fc, len(ids))  # slot by slot, as a last resort
         co, _sel, hl, hr = curves.read_fcurve(fc)
-        for j in range(len(ids)):  # slot j holds CP ids[j]
-            t, v = keydiff.f32(ts[j]), keydiff.f32(vs[j])
+        want = array.array("f", co)
+        want[0::2], want[1::2] = ts32, vs32
+        first, last = keydiff.key_span(co, want)  # only the slots between differ
+        for j in range(first, last):  # slot j holds CP ids[j]
+            t, v = want[2 * j], want[2 * j + 1]
             dt, dv = t - co[2 * j], v - co[2 * j + 1]
             if dt or dv:
                 co[2 * j], co[2 * j + 1] = t, v

@@ -269,6 +269,6 @@ def bench(kind):
               ms(statistics.median(d["undo"])), ms(statistics.median(d["redo"]))), flush=True)
 
 
-print("add-on: %s, library: %s" % (os.path.abspath(args.addon), engine.library_path()))
+print("add-on: %s, library: %s" % (os.path.dirname(mien.__file__), engine.library_path()))
 for kind in args.takes.split(","):
     bench(kind)
