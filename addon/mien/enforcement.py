@@ -99,10 +99,7 @@ def process(s, full=False):
                 if persistence.digest_key(key) != before:
                     persistence.remember_repair(key, before, [s.channels[i].fcurve for i in sorted(chans)
                                                   if s.channels[i].fcurve is not None])
-        if s.read_at_undo:
-            # the update that follows undo or redo: resync.py has just read every curve
-            s.read_at_undo = False
-        elif not handled:
+        if not handled:
             s.resolve()
             _full_scan(s)
     finally:

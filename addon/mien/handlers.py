@@ -10,7 +10,8 @@ from bpy.app.handlers import persistent
 
 from . import engine, persistence
 from .sessions import (drop_sessions, all_sessions, flush, get_session, other_slots_changed,
-                       resync_sessions, settings_of, tag_redraw, target_object)
+                       resync_sessions, settings_of, tag_redraw, take_read_at_undo,
+                       target_object)
 
 _status_clear_at = [0.0]
 
@@ -51,6 +52,7 @@ def _poll_pending():
 # ---------------------------------------------------------------------- handlers
 @persistent
 def on_depsgraph_update(scene, depsgraph):
+    fresh = take_read_at_undo()
     s_props = settings_of(scene)
     if s_props is None or not s_props.enabled or not engine.available():
         return
@@ -72,6 +74,8 @@ def on_depsgraph_update(scene, depsgraph):
         return
     if other_slots_changed(key) and s.pending is None:
         return  # the object's or mesh's own curves in the shared action moved, not the Key's
+    if key.name in fresh and s.pending is None:
+        return  # undo or redo's own update: its curves were just compared (resync.py)
     status_before = s.status
     s.process()
     if s.pending is not None and not bpy.app.timers.is_registered(_poll_pending):

@@ -162,7 +162,6 @@ def after_undo(s, redo=False):
     if s.model.state_json() != text:
         return False
     s.last_state = text
-    s.read_at_undo = True
     s.version += 1
     s.status = ""
     return True

@@ -106,7 +106,6 @@ class Session:
         self.timings = []         # seconds spent per processed update (for the benchmark)
         self.last_state = None
         self.version = 0          # bumped whenever the good state changes (for drawing caches)
-        self.read_at_undo = False # Blender shows the good state, read after undo (resync.py)
         self.build()
 
     # ------------------------------------------------------------------ Blender access

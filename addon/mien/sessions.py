@@ -15,6 +15,7 @@ from .session import Session
 _sessions = {}   # Key datablock name -> Session
 _messages = {}   # Key datablock name -> build error of the last attempt
 _other_digests = {}  # Key datablock name -> digest of the other slots' curves of its shared action
+_read_at_undo = set()  # Key datablock names: see take_read_at_undo()
 
 
 def settings_of(scene):
@@ -92,6 +93,7 @@ def drop_sessions():
         s.forget_pending()
     _sessions.clear()
     _other_digests.clear()
+    _read_at_undo.clear()
 
 
 def resync_sessions(redo=False):
@@ -107,15 +109,24 @@ def resync_sessions(redo=False):
             s.forget_pending()
             del _sessions[name]
     _other_digests.clear()
-    if _sessions and not bpy.app.timers.is_registered(_undo_read_done):
-        bpy.app.timers.register(_undo_read_done, first_interval=0.0)
+    _read_at_undo.clear()
+    _read_at_undo.update(_sessions)
+    if _sessions and not bpy.app.timers.is_registered(_forget_read_at_undo):
+        bpy.app.timers.register(_forget_read_at_undo, first_interval=0.0)
 
 
-def _undo_read_done():
-    """The event loop went on after undo or redo: what resync read may be out of date now."""
-    for s in _sessions.values():
-        s.read_at_undo = False
-    return None
+def take_read_at_undo():
+    """The Keys whose curves undo or redo has just read whole, once: the depsgraph update that
+    undo itself causes needs no comparison of every curve again. Emptied by that update, or by
+    the event loop going on (a timer) when none came."""
+    keys = set(_read_at_undo)
+    _read_at_undo.clear()
+    return keys
+
+
+def _forget_read_at_undo():
+    _read_at_undo.clear()
+    return None  # once
 
 
 def all_sessions():

@@ -140,3 +140,16 @@ def test_undo_of_new_requirements_builds_the_session_again(enable):
     names = [r["name"] for r in sessions.get_session().model.requirements()["requirements"]]
     assert names == loaded
     assert blender_keys(bpy.data.objects["Face"]) == after
+
+
+def test_an_edit_right_after_undo_is_enforced(enable):
+    """The update undo causes itself is not compared again; the next edit is."""
+    obj, s, before = ready(enable)
+    drag_jaw_key(obj, 0.6)
+    assert bpy.ops.ed.undo() == {'FINISHED'}
+    obj = bpy.data.objects["Face"]
+    assert blender_keys(obj) == before and sessions.get_session() is s
+    fcurve(obj, "JawOpen").keyframe_points[1].co = (10, 0.9)  # no update in between
+    update()
+    k = keys(obj, "JawOpen")
+    assert abs(k[1][1] - 0.9) < 1e-4 and k[0][1] > 0.5, k
