@@ -20,7 +20,8 @@ Nothing here writes a curve: Blender's undo restored them exactly, and they stay
 from . import curves, engine, keydiff, persistence
 from .session import read_snap
 
-# More keys than this to take back and a build from scratch is about as cheap.
+# A bound on the keys taken back one engine call each (an undone Repair of a whole take can
+# change every key): beyond it the session is built again.
 MAX_CHANGED_KEYS = 100000
 HOLD_ALL = engine.BLOCK_KEEP_TIMING | engine.BLOCK_KEEP_VALUES
 reloaded = []  # channels the last undo or redo loaded again whole (tests and benchmarks read it)
@@ -124,8 +125,7 @@ def _take_back(s, changed):
             for cp in ch.good.ids if ch.good is not None else ():
                 s.cp_channel.pop(cp, None)
             ch.show_good(read_snap(ch.fcurve, ids))
-            for cp in ids:
-                s.cp_channel[cp] = i
+            s.cp_channel.update(dict.fromkeys(ids, i))
         else:
             s.reload_channel(i)
             reloaded.append(ch.name)
