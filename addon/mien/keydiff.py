@@ -116,22 +116,59 @@ def index_moves(exp_co, cur_co):
 
 def time_diff(exp_co, cur_co):
     """Keys inserted and removed, by time: (inserted current indices, removed expected indices,
-    pairs (expected index, current index) of keys present in both)."""
+    pairs (expected index, current index) of keys present in both). The keys equal at both ends
+    are matched at C speed; only those between are compared by time."""
+    head, tail = common_ends(exp_co, cur_co)
+    ne, nc = len(exp_co) // 2, len(cur_co) // 2
     et = {}
-    for i in range(len(exp_co) // 2):
+    for i in range(head, ne - tail):
         et.setdefault(exp_co[2 * i], i)
     ct = {}
-    for i in range(len(cur_co) // 2):
+    for i in range(head, nc - tail):
         ct.setdefault(cur_co[2 * i], i)
     inserted = [i for t, i in sorted(ct.items()) if t not in et]
     removed = [i for t, i in sorted(et.items()) if t not in ct]
-    common = [(et[t], ct[t]) for t in sorted(et) if t in ct]
+    common = ([(i, i) for i in range(head)] + [(et[t], ct[t]) for t in sorted(et) if t in ct]
+              + [(ne - tail + k, nc - tail + k) for k in range(tail)])
     return inserted, removed, common
 
 
+def common_ends(a, b):
+    """(keys equal at the start, keys equal at the end) of two key arrays of any lengths, found
+    by C-speed comparisons of their bytes; the two never overlap."""
+    ba, bb = a.tobytes(), b.tobytes()
+    w = 2 * a.itemsize
+    n = min(len(a), len(b)) // 2
+    head = _longest(n, lambda k: ba[:k * w] == bb[:k * w])
+    tail = _longest(n - head, lambda k: ba[len(ba) - k * w:] == bb[len(bb) - k * w:])
+    return head, tail
+
+
+def _longest(n, holds):
+    """The largest k <= n for which holds(k), given that holds(0) and holds(k) implies holds(j)
+    for every j < k (bisection)."""
+    lo, hi = 0, n + 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if holds(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
 def is_sorted_times(co):
-    ts = co[0::2]
-    return all(ts[i] < ts[i + 1] for i in range(len(ts) - 1))
+    """The keys' times strictly increase (at C speed: sorting sorted data is one pass)."""
+    ts = co[0::2].tolist()
+    return ts == sorted(ts) and len(set(ts)) == len(ts)
+
+
+def same_keys(times, values, co):
+    """The times and values (doubles, e.g. the engine's CPs) are the keys co as Blender stores
+    them (float32), compared at C speed."""
+    return (len(times) == len(co) // 2
+            and array.array("f", times).tobytes() == co[0::2].tobytes()
+            and array.array("f", values).tobytes() == co[1::2].tobytes())
 
 
 def f32(x):

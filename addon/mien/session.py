@@ -143,10 +143,27 @@ class Session:
     def _take_keys(self, i, snap):
         """The model's CPs of channel i become snap's keys; snap is the channel's good state."""
         ch = self.channels[i]
-        snap.renumber(self.model.channel_set_cps(ch.cid, list(snap.co[0::2]), list(snap.co[1::2])))
+        snap.renumber(self.model.channel_set_cps(ch.cid, array.array("d", snap.co[0::2]),
+                                                 array.array("d", snap.co[1::2])))
         ch.show_good(snap)
-        for cp in snap.ids:
-            self.cp_channel[cp] = i
+        self.cp_channel.update(dict.fromkeys(snap.ids, i))
+
+    def _read_sorted(self, i):
+        """Channel i's keys, sorted by time first where they are not."""
+        fc = self.channels[i].fcurve
+        snap = read_snap(fc, ())
+        if not keydiff.is_sorted_times(snap.co):
+            fc.update()  # sorts the keys (and recalculates handles)
+            snap = read_snap(fc, ())
+        return snap
+
+    def reload_channel(self, i):
+        """Load channel i again from its F-curve as build() does (its keys get new CPs)."""
+        ch = self.channels[i]
+        if ch.good is not None:
+            for cp in ch.good.ids:
+                self.cp_channel.pop(cp, None)
+        self._take_keys(i, read_snap(ch.fcurve, ()))
 
     def _restore_state(self, text, what):
         try:
@@ -171,10 +188,8 @@ class Session:
         for i, ch in enumerate(self.channels):
             if ch.fcurve is None:
                 continue
-            if not keydiff.is_sorted_times(curves.read_co(ch.fcurve)):
-                ch.fcurve.update()  # sorts the keys (and recalculates handles)
             try:
-                self._take_keys(i, read_snap(ch.fcurve, ()))
+                self._take_keys(i, self._read_sorted(i))
             except engine.MienError as e:
                 ch.error = e.message
                 errors.append("%s: %s" % (ch.name, e.message))
@@ -295,18 +310,23 @@ class Session:
         old = ch.good
         # the times the kept CPs have in Blender now (a moved CP is not a removed key)
         known = old.index if old is not None else {}
-        kept_times = {old.co[2 * known[cp]] for cp in ids if cp in known}
-        curves.remove_keys(fc, {keydiff.f32(t) for t in ts} | kept_times)
+        old_times = old.co[0::2] if old is not None else ()
+        kept_times = {old_times[known[cp]] for cp in ids if cp in known}
+        ts32, vs32 = array.array("f", ts), array.array("f", vs)  # as Blender will hold them
+        curves.remove_keys(fc, set(ts32) | kept_times)
         have = set(curves.read_co(fc)[0::2])
-        for cp, t, v in zip(ids, ts, vs):
-            if keydiff.f32(t) not in have and not (cp in known and old.co[2 * known[cp]] in have):
+        for cp, t, v, t32 in zip(ids, ts, vs, ts32):
+            if t32 not in have and not (cp in known and old_times[known[cp]] in have):
                 curves.insert_key(fc, t, v)
         fc.update()
         if len(fc.keyframe_points) != len(ids):
             curves.resize(fc, len(ids))  # slot by slot, as a last resort
         co, _sel, hl, hr = curves.read_fcurve(fc)
-        for j in range(len(ids)):  # slot j holds CP ids[j]
-            t, v = keydiff.f32(ts[j]), keydiff.f32(vs[j])
+        want = array.array("f", co)
+        want[0::2], want[1::2] = ts32, vs32
+        first, last = keydiff.key_span(co, want)  # only the slots between differ
+        for j in range(first, last):  # slot j holds CP ids[j]
+            t, v = want[2 * j], want[2 * j + 1]
             dt, dv = t - co[2 * j], v - co[2 * j + 1]
             if dt or dv:
                 co[2 * j], co[2 * j + 1] = t, v
@@ -329,17 +349,14 @@ class Session:
         for i, ch in enumerate(self.channels):
             ids, ts, vs = self.model.channel_get_cps(ch.cid)
             g = ch.good
-            unchanged = g is not None and len(ids) == g.n and all(
-                keydiff.f32(t) == g.co[2 * j] and keydiff.f32(v) == g.co[2 * j + 1]
-                for j, (t, v) in enumerate(zip(ts, vs)))
+            unchanged = g is not None and keydiff.same_keys(ts, vs, g.co)
             if unchanged:
                 if ids != g.ids:
                     for cp in g.ids:
                         self.cp_channel.pop(cp, None)
                     g.renumber(ids)
                     ch.show_good(g)
-                    for cp in ids:
-                        self.cp_channel[cp] = i
+                    self.cp_channel.update(dict.fromkeys(ids, i))
                 continue
             if ids or g is not None:
                 self.sync_from_model(i)
@@ -390,12 +407,14 @@ class Session:
         self.save_state()
         return changes
 
-    def selected_cps(self):
-        """Selected keys of all mapped channels, as CP ids (in channel, time order)."""
+    def selected_cps(self, selected_curves=False):
+        """Selected keys of all mapped channels, as CP ids (in channel, time order).
+        selected_curves: of the selected F-curves only (an editor selects the curve of every
+        key it selects; reading one flag per curve is far cheaper than every key's)."""
         out = []
         self.resolve()
         for ch in self.channels:
-            if ch.fcurve is None or ch.shown is None:
+            if ch.fcurve is None or ch.shown is None or (selected_curves and not ch.fcurve.select):
                 continue
             sel = curves.read_sel(ch.fcurve)
             if len(sel) != ch.shown.n:

@@ -1,20 +1,22 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The sessions of the open file, one per Key datablock, and the scene settings they work under.
 
-Everything that needs the session of the active object asks get_session(); undo, redo, loading
-a file and reloading the library drop them all (drop_sessions), and the next use builds them
-again from the curves and the state saved on the Key.
+Everything that needs the session of the active object asks get_session(); loading a file and
+reloading the library drop them all (drop_sessions), and the next use builds them again from the
+curves and the state saved on the Key. Undo and redo keep each session that resync.py can bring
+in line with the restored curves and state, and drop the others.
 """
 
 import bpy
 
-from . import compat, engine
+from . import compat, engine, resync
 from .progress import progress
 from .session import Session
 
 _sessions = {}   # Key datablock name -> Session
 _messages = {}   # Key datablock name -> build error of the last attempt
 _other_digests = {}  # Key datablock name -> digest of the other slots' curves of its shared action
+_read_at_undo = set()  # Key datablock names: see take_read_at_undo()
 
 
 def settings_of(scene):
@@ -95,6 +97,40 @@ def drop_sessions():
         s.forget_pending()
     _sessions.clear()
     _other_digests.clear()
+    _read_at_undo.clear()
+
+
+def resync_sessions(redo=False):
+    """After undo or redo: keep the sessions that match the restored data again (resync.py),
+    drop the others. redo: show the repairs Mien remembered for redo again first."""
+    for name, s in list(_sessions.items()):
+        try:
+            kept = resync.after_undo(s, redo)
+        except (engine.MienError, ReferenceError, RuntimeError) as e:
+            print("Mien: the session of %s is built again after undo: %s" % (name, e))
+            kept = False
+        if not kept:
+            s.forget_pending()
+            del _sessions[name]
+    _other_digests.clear()
+    _read_at_undo.clear()
+    _read_at_undo.update(_sessions)
+    if _sessions and not bpy.app.timers.is_registered(_forget_read_at_undo):
+        bpy.app.timers.register(_forget_read_at_undo, first_interval=0.0)
+
+
+def take_read_at_undo():
+    """The Keys whose curves undo or redo has just read whole, once: the depsgraph update that
+    undo itself causes needs no comparison of every curve again. Emptied by that update, or by
+    the event loop going on (a timer) when none came."""
+    keys = set(_read_at_undo)
+    _read_at_undo.clear()
+    return keys
+
+
+def _forget_read_at_undo():
+    _read_at_undo.clear()
+    return None  # once
 
 
 def all_sessions():
