@@ -10,14 +10,13 @@ Every function takes the Session (session.py); keys are read through curves.py a
 through the session's methods.
 """
 
-import bisect
 import json
 import os
 import time
 
 import bpy
 
-from . import curves, engine, inserts, keydiff, persistence
+from . import curves, engine, inserts, keydiff, notices, persistence
 from .keydiff import TIME_TOL, VALUE_TOL, near
 
 DEBUG = bool(os.environ.get("MIEN_DEBUG"))
@@ -405,51 +404,6 @@ def _fail(s, conflict, orders, pending=None):
         (" — conflicting: " + names) if names else "")
 
 
-def _names(s, ids, at_most=3):
-    by_id = {r.get("id"): r.get("name", "") for r in s.model.requirements().get("requirements", [])}
-    names = [by_id.get(i) or "requirement %d" % i for i in ids]
-    return ", ".join(names[:at_most]) + (" and %d more" % (len(names) - at_most)
-                                         if len(names) > at_most else "")
-
-
-def _window_keys(s, p, window):
-    """CPs of the grabbed keys' channels within `window` frames of a grabbed key."""
-    out = []
-    for i in p.channels:
-        good = s.channels[i].good
-        times = good.co[0::2]
-        for cp in p.by_channel.get(i, ()):
-            t = p.start[cp][0]
-            lo, hi = bisect.bisect_left(times, t - window), bisect.bisect_right(times, t + window)
-            out.extend(good.ids[lo:hi])
-    return out
-
-
-def repair_notice(s, p):
-    """What the pending edit's repair did that the animator did not ask for, in one line ('' when
-    nothing): keys moved beyond the grabbed keys' neighbours with the requirements they were
-    moved for (said to be broken there before the edit when they were), and, when violations
-    are kept, the requirements already broken next to the edit and left so. Called with the
-    model still at the state before the edit."""
-    extra = keydiff.beyond_neighbours(p.result, p.grab_set, s.cp_channel,
-                                      lambda i: (s.channels[i].good.ids, s.channels[i].good.index))
-    parts = []
-    if extra:
-        cps = [cp for i in sorted(extra) for cp in extra[i]]
-        broken_before = s.model.cp_requirements(cps, violated=True)
-        why = broken_before or s.model.cp_requirements(cps)
-        where = ", ".join("%d key%s in %s" % (len(extra[i]), "" if len(extra[i]) == 1 else "s",
-                                              s.channels[i].name) for i in sorted(extra))
-        parts.append("also moved %s%s%s" % (where, " to meet " + _names(s, why) if why else "",
-                                          " (broken there before this edit)" if broken_before else ""))
-    flags, window = s.policy()
-    if flags & engine.BLOCK_KEEP_VIOLATIONS:
-        kept = s.model.cp_requirements(_window_keys(s, p, window), violated=True)
-        if kept:
-            parts.append("left %s broken as before (Keep Violations; Check lists where)" % _names(s, kept))
-    return ("Mien " + "; ".join(parts)) if parts else ""
-
-
 def commit_pending(s, sort=False):
     """Make the pending edit's result the good state. The shown arrays hold exactly what was
     written; with sort (no transform running any more) channels left out of time order by a
@@ -463,7 +417,7 @@ def commit_pending(s, sort=False):
         p.edit.cancel()
         return
     try:
-        notice = repair_notice(s, p)  # before the commit: the model still holds the old keys
+        notice = notices.repair_notice(s, p)  # before the commit: the model still holds the old keys
     except engine.MienError as e:  # the edit goes on; only the notice is missing
         print("Mien: what the repair changed could not be described: %s" % e.message)
         notice = ""
