@@ -371,6 +371,95 @@ MIEN_API mien_status mien_state_json(const mien_model *model, const char **out);
 /* Restore that state onto a model whose channels and CPs have been loaded. */
 MIEN_API mien_status mien_state_restore(mien_model *model, const char *json);
 
+/* ---- selections: copy and paste, scaling, repetition (paper 3.6) ----------------------- */
+
+/* The selected CPs (any channels; each once) as a clip, JSON text another model (another
+ * Blender, a script) can paste: {"mien_clip":1, "fps", "channels":[{"name", "min", "neutral",
+ * "max", "keys":[[frame, value]...]}...], "actions":[{"expression", "intensity", "choice",
+ * "seed", "keys":[[channel, key]...]}...]}: per channel its profile (slider range and neutral)
+ * and keys in time order; the expression actions lying wholly inside the selection, their CPs
+ * as indices into the clip. */
+MIEN_API mien_status mien_selection_copy(const mien_model *model, const mien_cp_id *cps, int32_t n,
+                                         const char **out_json);
+
+enum {
+    MIEN_PASTE_OVERWRITE_RANGE = 1u << 0, /* remove each target channel's keys within the span of
+                                             its pasted keys (otherwise only keys on their frames) */
+    MIEN_PASTE_PAIR_IN_ORDER = 1u << 1,   /* pair with `targets` in order, whatever the names */
+    MIEN_PASTE_PLAIN = 1u << 2            /* paste keys only, no expression actions */
+};
+
+typedef struct mien_paste_options {
+    double start;    /* frame where the clip's first key lands */
+    double duration; /* frames from the first to the last key; 0 keeps the clip's (times are
+                        converted from the clip's fps to the model's) */
+    uint32_t flags;  /* MIEN_PASTE_*; the default is MIEN_PASTE_OVERWRITE_RANGE */
+    const mien_channel_id *targets; /* channels to pair with in order when names do not pair */
+    int32_t n_targets;
+    const char *profiles_json; /* may be NULL: {"source": {"clip channel": [min, neutral, max]},
+                                  "target": {"model channel": [min, neutral, max]}} replace the
+                                  clip's and the model's profiles */
+} mien_paste_options;
+
+MIEN_API void mien_paste_options_default(mien_paste_options *options);
+
+/* Paste a clip. Channels pair by name through the rig map (eyeBlink_L to EyeBlinkLeft), or in
+ * order with `targets` when a name does not resolve and the counts match; otherwise
+ * MIEN_ERROR_NOT_FOUND listing both sides. Each value is mapped piecewise linearly so that the
+ * source profile's min, neutral and max land on the target's. The clip's expression actions are
+ * re-created on the pasted keys when the target has the expression, its channels are where the
+ * keys land and the map is one stretch around an unchanged neutral (the intensity takes the
+ * stretch); otherwise their keys are pasted plain ("dropped" says why). The posed requirements
+ * hold afterwards: the pasted keys are kept as pasted and the rest repaired under the policy, or
+ * the pasted keys move too within their requirements; or MIEN_ERROR_CONFLICT
+ * (mien_conflict_json) and nothing changed. out_json (may be NULL): {"channels":[{"from", "to",
+ * "channel", "cps"}...], "actions":[ids], "dropped":[reasons], "time_scale"}. */
+MIEN_API mien_status mien_selection_paste(mien_model *model, const char *clip_json,
+                                          const mien_paste_options *options,
+                                          const mien_blocking_policy *policy, const char **out_json);
+
+enum {
+    MIEN_SCALE_VALUE_AROUND_NEUTRAL = 1u << 0, /* each key's value pivot is its channel's neutral */
+    MIEN_SCALE_FIT = 1u << 1, /* only each channel's first and last selected keys go exactly to
+                                 their scaled places; the keys between prefer theirs and are
+                                 repaired with the rest (the selection's expression constraints
+                                 decide how an onset stretches) */
+    MIEN_SCALE_STOP_AT_BOUNDARY = 1u << 2 /* scale as far from 1 towards the factors as a repair
+                                             exists */
+};
+
+typedef struct mien_scale {
+    double time_factor, time_pivot;   /* t' = pivot + (t - pivot) * factor; factor > 0 */
+    double value_factor, value_pivot; /* v' = pivot + (v - pivot) * factor */
+    uint32_t flags;                   /* MIEN_SCALE_* */
+} mien_scale;
+
+/* Scale the selected CPs in time and value and repair the rest under the policy: every posed
+ * requirement holds afterwards, or MIEN_ERROR_CONFLICT and nothing changed. *out_reached (may
+ * be NULL): the fraction of the way from 1 to the factors that was made. */
+MIEN_API mien_status mien_selection_scale(mien_model *model, const mien_cp_id *cps, int32_t n,
+                                          const mien_scale *scale, const mien_blocking_policy *policy,
+                                          double *out_reached);
+/* The feasible factors, from 1 to the first boundary each way (the factors of `scale` are
+ * ignored, its pivots and flags used): out_range = {time_lo, time_hi, value_lo, value_hi}, time
+ * within [1/limit, limit], value within [0, limit]; a direction without room gives 1. The model
+ * is not changed. */
+MIEN_API mien_status mien_selection_scale_range(mien_model *model, const mien_cp_id *cps, int32_t n,
+                                                const mien_scale *scale, const mien_blocking_policy *policy,
+                                                double limit, double *out_range /* 4 */);
+
+/* Insert an expression repeatedly: occurrences start at `from` and every interval after it
+ * while they start before `to` (frames); the intervals are the middle of [min_interval,
+ * max_interval] (MIEN_CHOICE_DEFAULT) or seeded random grid points in it (MIEN_CHOICE_RANDOM),
+ * each occurrence an action of its own with its own seed. Consecutive occurrences' first keys
+ * get a local time-difference requirement [min_interval, max_interval] ("<name> spacing #a-#b").
+ * All or nothing: MIEN_ERROR_CONFLICT names the occurrence. out_json (may be NULL):
+ * {"actions":[ids], "spacing":[requirement ids], "starts":[frames]}. */
+MIEN_API mien_status mien_expression_repeat(mien_model *model, const char *expression, double from,
+                                            double to, double min_interval, double max_interval,
+                                            int32_t choice, uint64_t seed, double intensity,
+                                            const mien_blocking_policy *policy, const char **out_json);
+
 #ifdef __cplusplus
 }
 #endif
