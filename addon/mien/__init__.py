@@ -22,7 +22,7 @@ if "bpy" in locals():
     import importlib
     for _m in ("engine", "compat", "curves", "keydiff", "persistence", "inserts", "enforcement",
                "session", "sessions", "checking", "local_constraints", "handlers", "props", "ops",
-               "ui", "overlay"):
+               "ui", "overlay", "selection", "selection_ops"):
         if _m in locals():
             importlib.reload(locals()[_m])
 
@@ -30,9 +30,10 @@ import bpy  # noqa: E402
 
 from . import engine  # noqa: E402
 from . import (compat, curves, keydiff, persistence, inserts, enforcement,  # noqa: E402,F401
-               session, sessions, checking, local_constraints, handlers, props, ops, ui, overlay)
+               session, sessions, checking, local_constraints, handlers, props, ops, ui, overlay,
+               selection, selection_ops)
 
-_modules = (props, ops, ui, overlay, handlers)
+_modules = (props, ops, selection_ops, ui, overlay, handlers)
 
 
 def register():

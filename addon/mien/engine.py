@@ -188,6 +188,39 @@ _SIGNATURES = {
     "mien_state_restore": (c_int32, [_P, c_char_p]),
 }
 
+# ---- selections: copy and paste, scaling, repetition (paper 3.6) ----
+PASTE_OVERWRITE_RANGE = 1 << 0
+PASTE_PAIR_IN_ORDER = 1 << 1
+PASTE_PLAIN = 1 << 2
+SCALE_VALUE_AROUND_NEUTRAL = 1 << 0
+SCALE_FIT = 1 << 1
+SCALE_STOP_AT_BOUNDARY = 1 << 2
+
+
+class PasteOptions(ctypes.Structure):
+    _fields_ = [("start", c_double), ("duration", c_double), ("flags", c_uint32),
+                ("targets", _pi32), ("n_targets", c_int32), ("profiles_json", c_char_p)]
+
+
+class Scale(ctypes.Structure):
+    _fields_ = [("time_factor", c_double), ("time_pivot", c_double), ("value_factor", c_double),
+                ("value_pivot", c_double), ("flags", c_uint32)]
+
+
+_SIGNATURES.update({
+    "mien_selection_copy": (c_int32, [_P, _pi64, c_int32, POINTER(c_char_p)]),
+    "mien_paste_options_default": (None, [POINTER(PasteOptions)]),
+    "mien_selection_paste": (c_int32, [_P, c_char_p, POINTER(PasteOptions), POINTER(BlockingPolicy),
+                                       POINTER(c_char_p)]),
+    "mien_selection_scale": (c_int32, [_P, _pi64, c_int32, POINTER(Scale), POINTER(BlockingPolicy),
+                                       _pd]),
+    "mien_selection_scale_range": (c_int32, [_P, _pi64, c_int32, POINTER(Scale),
+                                             POINTER(BlockingPolicy), c_double, _pd]),
+    "mien_expression_repeat": (c_int32, [_P, c_char_p, c_double, c_double, c_double, c_double,
+                                         c_int32, c_uint64, c_double, POINTER(BlockingPolicy),
+                                         POINTER(c_char_p)]),
+})
+
 _lib = None
 _load_error = ""
 _load_tried = ""
@@ -560,6 +593,60 @@ class Model:
 
     def state_restore(self, text):
         self._check("mien_state_restore", self._lib.mien_state_restore(self._h, text.encode()))
+
+    # ---- selections: copy and paste, scaling, repetition ----
+    def _out_json(self, fn, *args):
+        out = c_char_p()
+        self._check(fn, getattr(self._lib, fn)(self._h, *args, byref(out)))
+        text = (out.value or b"").decode("utf-8", "replace")
+        return json.loads(text) if text else {}
+
+    def selection_copy(self, cps):
+        """The CPs as a clip (a dict: the JSON of mien_selection_copy)."""
+        return self._out_json("mien_selection_copy", _i64(cps), len(cps))
+
+    def selection_paste(self, clip, start, duration=0.0, flags=PASTE_OVERWRITE_RANGE, targets=(),
+                        profiles=None, policy_flags=BLOCK_LOCAL, window=24.0):
+        """Paste a clip (dict or JSON text); returns mien_selection_paste's result dict."""
+        text = clip if isinstance(clip, str) else json.dumps(clip)
+        opts = PasteOptions()
+        self._lib.mien_paste_options_default(byref(opts))
+        opts.start, opts.duration, opts.flags = float(start), float(duration), int(flags)
+        keep = _c_array(list(targets), "i", c_int32) if targets else None
+        opts.targets = ctypes.cast(keep, _pi32) if keep is not None else None
+        opts.n_targets = len(targets)
+        opts.profiles_json = json.dumps(profiles).encode() if profiles else None
+        pol = policy_struct(policy_flags, window)
+        return self._out_json("mien_selection_paste", text.encode(), byref(opts), byref(pol))
+
+    def selection_scale(self, cps, time_factor=1.0, time_pivot=0.0, value_factor=1.0,
+                        value_pivot=0.0, flags=0, policy_flags=BLOCK_LOCAL, window=24.0):
+        """Returns the fraction of the way to the factors that was made (1 = all)."""
+        spec = Scale(time_factor, time_pivot, value_factor, value_pivot, int(flags))
+        pol = policy_struct(policy_flags, window)
+        reached = c_double(0.0)
+        self._check("mien_selection_scale", self._lib.mien_selection_scale(
+            self._h, _i64(cps), len(cps), byref(spec), byref(pol), byref(reached)))
+        return reached.value
+
+    def selection_scale_range(self, cps, time_pivot=0.0, value_pivot=0.0, flags=0, limit=16.0,
+                              policy_flags=BLOCK_LOCAL, window=24.0):
+        """(time_lo, time_hi, value_lo, value_hi): the feasible factors."""
+        spec = Scale(1.0, time_pivot, 1.0, value_pivot, int(flags))
+        pol = policy_struct(policy_flags, window)
+        out = (c_double * 4)()
+        self._check("mien_selection_scale_range", self._lib.mien_selection_scale_range(
+            self._h, _i64(cps), len(cps), byref(spec), byref(pol), float(limit), out))
+        return tuple(out)
+
+    def expression_repeat(self, name, start, end, min_interval, max_interval,
+                          choice=CHOICE_DEFAULT, seed=0, intensity=1.0, flags=BLOCK_LOCAL,
+                          window=24.0):
+        """Returns {"actions", "spacing", "starts"}."""
+        pol = policy_struct(flags, window)
+        return self._out_json("mien_expression_repeat", name.encode(), float(start), float(end),
+                              float(min_interval), float(max_interval), int(choice), int(seed),
+                              float(intensity), byref(pol))
 
 
 class Edit:

@@ -326,6 +326,7 @@ class MIEN_MT_main(bpy.types.Menu):
         layout.operator("mien.load_expressions", icon='FILE_REFRESH')
         layout.operator("mien.insert_expression", icon='ADD')
         layout.operator_menu_enum("mien.add_local_constraint", "kind", text="Add Local Constraint")
+        layout.menu("MIEN_MT_selection")
         layout.separator()
         layout.operator("mien.reload_library", icon='FILE_REFRESH')
 
