@@ -101,5 +101,6 @@ def modal_factor(start_x, x, lo, hi):
 
 
 def modal_header(axis, factor, lo, hi, held):
-    return "Mien scale %s: x%.3f   feasible x%.3f .. x%.3f%s   (T time, V value, click or Enter " \
-           "to apply, Esc to cancel)" % (axis, factor, lo, hi, "  [at the boundary]" if held else "")
+    edge = "  [at the boundary]" if held else ""
+    return ("Mien scale %s: x%.3f   feasible x%.3f .. x%.3f%s   (T time, V value, click or Enter "
+            "to apply, Esc to cancel)" % (axis, factor, lo, hi, edge))

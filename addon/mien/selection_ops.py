@@ -13,7 +13,8 @@ from .ops import _after_model_change, _conflict_text, _remember_conflict, _sessi
 
 
 def _clipboard(context):
-    return selection.clipboard_path(bpy.path.abspath(context.preferences.filepaths.temporary_directory))
+    folder = context.preferences.filepaths.temporary_directory
+    return selection.clipboard_path(bpy.path.abspath(folder))
 
 
 def _selected_times(s, cps):
@@ -63,7 +64,8 @@ class MIEN_OT_copy_keys(_OnSession, bpy.types.Operator):
         try:
             clip = s.model.selection_copy(cps)
             path = _clipboard(context)
-            selection.write_clip(path, clip, "%s (%s)" % (s.object_name, bpy.data.filepath or "unsaved"))
+            source = "%s (%s)" % (s.object_name, bpy.data.filepath or "unsaved")
+            selection.write_clip(path, clip, source)
         except (engine.MienError, OSError) as e:
             self.report({'ERROR'}, "Cannot copy: %s" % getattr(e, "message", e))
             return {'CANCELLED'}
@@ -77,14 +79,18 @@ class MIEN_OT_paste_keys(_OnSession, bpy.types.Operator):
     bl_label = "Paste Keys"
     bl_options = {'REGISTER', 'UNDO'}
 
-    duration: FloatProperty(name="Duration", min=0.0, default=0.0,
-                            description="Frames from the first to the last key (0 keeps the clip's)")
-    overwrite_range: BoolProperty(name="Overwrite Range", default=True,
-                                  description="Remove the keys within the pasted span of each channel")
-    keep_actions: BoolProperty(name="Keep Expression Actions", default=True,
-                               description="Re-create the copied expression actions with their constraints")
-    pair_in_order: BoolProperty(name="Pair in Order", default=False,
-                                description="Pair with the selected channels in order, whatever the names")
+    duration: FloatProperty(
+        name="Duration", min=0.0, default=0.0,
+        description="Frames from the first to the last key (0 keeps the clip's)")
+    overwrite_range: BoolProperty(
+        name="Overwrite Range", default=True,
+        description="Remove the keys within the pasted span of each channel")
+    keep_actions: BoolProperty(
+        name="Keep Expression Actions", default=True,
+        description="Re-create the copied expression actions with their constraints")
+    pair_in_order: BoolProperty(
+        name="Pair in Order", default=False,
+        description="Pair with the selected channels in order, whatever the names")
 
     def execute(self, context):
         s = _flushed_session(self, context)
@@ -100,8 +106,9 @@ class MIEN_OT_paste_keys(_OnSession, bpy.types.Operator):
             (engine.PASTE_PAIR_IN_ORDER if self.pair_in_order else 0)
         pflags, window = s.policy()
         try:
-            result = s.model.selection_paste(text, float(context.scene.frame_current), self.duration,
-                                             flags, _selected_channels(s), None, pflags, window)
+            result = s.model.selection_paste(
+                text, float(context.scene.frame_current), self.duration, flags,
+                _selected_channels(s), None, pflags, window)
         except engine.MienError as e:
             return _refused(self, context, "Cannot paste", e)
         _after_model_change(s)
@@ -128,8 +135,8 @@ class MIEN_OT_scale_keys(_OnSession, bpy.types.Operator):
         ('VALUE', "Value", "Around the value below")])
     pivot_value: FloatProperty(name="Pivot Value", default=0.0)
     fit: BoolProperty(name="Fit Inner Keys", default=False,
-                      description="Only the first and last keys of each channel go exactly to their scaled "
-                                  "places; the keys between follow the requirements")
+                      description="Only the first and last keys of each channel go exactly to "
+                                  "their scaled places; the keys between follow the requirements")
     stop_at_boundary: BoolProperty(name="Stop at Boundary", default=True,
                                    description="Scale as far as the requirements allow")
 
@@ -146,23 +153,25 @@ class MIEN_OT_scale_keys(_OnSession, bpy.types.Operator):
         if not cps:
             self.report({'ERROR'}, "Select the keys to scale first")
             return None, None, None
-        pivot = selection.time_pivot(self.time_pivot, _selected_times(s, cps), context.scene.frame_current)
+        pivot = selection.time_pivot(self.time_pivot, _selected_times(s, cps),
+                                     context.scene.frame_current)
         return s, cps, pivot
 
     def execute(self, context):
         s, cps, pivot = self._prepare(context)
         if s is None:
             return {'CANCELLED'}
-        factor = selection.duration_factor(_selected_times(s, cps), self.duration) or self.time_factor
+        times = _selected_times(s, cps)
+        factor = selection.duration_factor(times, self.duration) or self.time_factor
         pflags, window = s.policy()
         try:
-            reached = s.model.selection_scale(cps, factor, pivot, self.value_factor, self.pivot_value,
-                                              self._flags(), pflags, window)
+            reached = s.model.selection_scale(cps, factor, pivot, self.value_factor,
+                                              self.pivot_value, self._flags(), pflags, window)
         except engine.MienError as e:
             return _refused(self, context, "Cannot scale", e)
         _after_model_change(s)
-        self.report({'INFO'}, "Scaled %d keys%s" % (
-            len(cps), "" if reached >= 1 else " %.0f%% of the way: the requirements stop it there" % (100 * reached)))
+        stopped = " %.0f%% of the way: the requirements stop it there" % (100 * reached)
+        self.report({'INFO'}, "Scaled %d keys%s" % (len(cps), "" if reached >= 1 else stopped))
         return {'FINISHED'}
 
     def invoke(self, context, event):
@@ -171,8 +180,9 @@ class MIEN_OT_scale_keys(_OnSession, bpy.types.Operator):
             return {'CANCELLED'}
         pflags, window = s.policy()
         try:
-            self._range = s.model.selection_scale_range(cps, pivot, self.pivot_value, self._flags() & ~engine.SCALE_STOP_AT_BOUNDARY,
-                                                        16.0, pflags, window)
+            flags = self._flags() & ~engine.SCALE_STOP_AT_BOUNDARY
+            self._range = s.model.selection_scale_range(cps, pivot, self.pivot_value, flags, 16.0,
+                                                        pflags, window)
         except engine.MienError as e:
             return _refused(self, context, "Cannot scale", e)
         self._start_x, self._axis = event.mouse_x, 'TIME'
@@ -184,7 +194,8 @@ class MIEN_OT_scale_keys(_OnSession, bpy.types.Operator):
     def _show(self, context, factor, held):
         lo, hi = self._range[0:2] if self._axis == 'TIME' else self._range[2:4]
         if context.area:
-            context.area.header_text_set(selection.modal_header(self._axis.lower(), factor, lo, hi, held))
+            text = selection.modal_header(self._axis.lower(), factor, lo, hi, held)
+            context.area.header_text_set(text)
 
     def modal(self, context, event):
         if event.type in {'T', 'V'} and event.value == 'PRESS':
@@ -240,8 +251,9 @@ class MIEN_OT_repeat_expression(_OnSession, bpy.types.Operator):
         except engine.MienError as e:
             return _refused(self, context, "Cannot repeat %s" % props.expression, e)
         _after_model_change(s)
+        frames = ", ".join("%g" % t for t in result["starts"])
         self.report({'INFO'}, "Inserted %s %d times (frames %s)" % (
-            props.expression, len(result["actions"]), ", ".join("%g" % t for t in result["starts"])))
+            props.expression, len(result["actions"]), frames))
         return {'FINISHED'}
 
 
@@ -263,8 +275,8 @@ class MienPreferences(bpy.types.AddonPreferences):
 
     own_copy_paste: BoolProperty(
         name="Ctrl+C / Ctrl+V Copy and Paste with Mien", default=False,
-        description="In the Graph Editor and the Dope Sheet, Ctrl+C and Ctrl+V copy and paste with Mien "
-                    "(otherwise Blender's own; Mien's are Ctrl+Alt+C and Ctrl+Alt+V)",
+        description="In the Graph Editor and the Dope Sheet, Ctrl+C and Ctrl+V copy and paste "
+                    "with Mien (otherwise Blender's own; Mien's are Ctrl+Alt+C and Ctrl+Alt+V)",
         update=lambda self, context: register_keymaps())
 
     def draw(self, context):
