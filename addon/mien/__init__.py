@@ -33,7 +33,7 @@ from . import (compat, curves, keydiff, persistence, inserts, enforcement,  # no
                session, sessions, checking, local_constraints, handlers, props, ops, ui, overlay,
                selection, selection_ops)
 
-_modules = (props, ops, selection_ops, ui, overlay, handlers)
+_modules = (props, ops, ui, selection_ops, overlay, handlers)
 
 
 def register():

@@ -2,14 +2,15 @@
 """Operators on selections of keys (paper 3.6): copy and paste through a clipboard file, scaling
 in time and value (also interactively, within the feasible range), and repeated expressions.
 Each is one engine call over the session, with undo; the Key > Mien > Selection menu of the
-Graph Editor and the Dope Sheet holds them, and the add-on's preferences choose whether Ctrl+C
-and Ctrl+V there are Mien's or Blender's own."""
+Graph Editor and the Dope Sheet and their sidebars' Selection panel hold them, and the add-on's
+preferences choose whether Ctrl+C and Ctrl+V there are Mien's or Blender's own."""
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
 
 from . import engine, selection, sessions
 from .ops import _after_model_change, _conflict_text, _remember_conflict, _session_or_report
+from .ui import _SessionPanel, _dopesheet_variant
 
 
 def _clipboard(context):
@@ -270,6 +271,20 @@ class MIEN_MT_selection(bpy.types.Menu):
         layout.operator("mien.repeat_expression", icon='MOD_ARRAY')
 
 
+class MIEN_PT_selection(_SessionPanel, bpy.types.Panel):
+    bl_label = "Selection"
+    bl_idname = "MIEN_PT_selection_graph"
+    bl_options = {'DEFAULT_CLOSED'}
+
+    def draw(self, context):
+        layout = self.layout
+        row = layout.row(align=True)
+        row.operator("mien.copy_keys", icon='COPYDOWN')
+        row.operator("mien.paste_keys", icon='PASTEDOWN')
+        layout.operator("mien.scale_keys", icon='FULLSCREEN_ENTER')
+        layout.operator("mien.repeat_expression", icon='MOD_ARRAY')
+
+
 class MienPreferences(bpy.types.AddonPreferences):
     bl_idname = __package__
 
@@ -315,7 +330,8 @@ def unregister_keymaps():
 
 
 classes = (MIEN_OT_copy_keys, MIEN_OT_paste_keys, MIEN_OT_scale_keys, MIEN_OT_repeat_expression,
-           MIEN_MT_selection, MienPreferences)
+           MIEN_MT_selection, MIEN_PT_selection, _dopesheet_variant(MIEN_PT_selection),
+           MienPreferences)
 
 
 def register():

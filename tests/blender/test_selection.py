@@ -204,6 +204,9 @@ def test_clipboard_errors_and_shortcuts(clipboard):
             assert '"%s"' % c.bl_idname in src
             assert c.__doc__ and not c.__doc__.endswith(".")
     assert '"MIEN_MT_selection"' in __import__("inspect").getsource(ui.MIEN_MT_main.draw)
+    for space, suffix in (("GRAPH_EDITOR", "graph"), ("DOPESHEET_EDITOR", "dopesheet")):
+        panel = getattr(bpy.types, "MIEN_PT_selection_" + suffix)
+        assert panel.bl_space_type == space and panel.bl_parent_id == "MIEN_PT_main_" + suffix
     assert selection.modal_factor(0, 400, 0.5, 3.0) == (3.0, True)
     assert selection.modal_factor(0, 200, 0.5, 3.0) == (2.0, False)
     assert engine.available()
