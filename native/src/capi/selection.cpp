@@ -88,19 +88,29 @@ ClipChannel channel_from_json(const json& c, const std::string& where) {
     return ch;
 }
 
+// A whole number in [0, limit), or an error naming where it was expected.
+int32_t whole_number(const json& j, int64_t limit, const std::string& where) {
+    if (!j.is_number_integer() || j.get<int64_t>() < 0 || j.get<int64_t>() >= limit)
+        fail(MIEN_ERROR_PARSE, fmt::format("clip: {} must be a whole number from 0 to {}", where, limit - 1));
+    return static_cast<int32_t>(j.get<int64_t>());
+}
+
 ClipAction action_from_json(const json& a, const std::string& where) {
     ClipAction ca;
     ca.expression = field(a, "expression", where, json::value_t::string).get<std::string>();
     ca.intensity = number(a, "intensity", where);
-    ca.choice = static_cast<int32_t>(number(a, "choice", where));
+    ca.choice = whole_number(a.value("choice", json(0)), 2, where + ".choice");
     const json& seed = a.value("seed", json(0));
     if (!seed.is_number_unsigned() && !(seed.is_number_integer() && seed.get<int64_t>() >= 0))
         fail(MIEN_ERROR_PARSE, fmt::format("clip: {}.seed must be a whole number, 0 or more", where));
     ca.seed = seed.get<uint64_t>();
     const json& keys = field(a, "keys", where, json::value_t::array);
     for (size_t k = 0; k < keys.size(); ++k) {
-        auto [c, n] = pair_of(keys[k], fmt::format("{}.keys[{}]", where, k));
-        ca.keys.push_back({static_cast<int32_t>(c), static_cast<int32_t>(n)});
+        const std::string at = fmt::format("{}.keys[{}]", where, k);
+        if (!keys[k].is_array() || keys[k].size() != 2)
+            fail(MIEN_ERROR_PARSE, fmt::format("clip: {} must be a pair [channel, key]", at));
+        constexpr int64_t kLimit = int64_t{1} << 31;
+        ca.keys.push_back({whole_number(keys[k][0], kLimit, at + "[0]"), whole_number(keys[k][1], kLimit, at + "[1]")});
     }
     return ca;
 }

@@ -285,6 +285,14 @@ TEST(Paste, RescalesToADurationAndTakesProfileOverrides) {
               MIEN_ERROR_PARSE);
     EXPECT_NE(std::string(mien_last_error()).find("channels[0].min"), std::string::npos) << mien_last_error();
     EXPECT_EQ(paste(b, "not json", 0), MIEN_ERROR_PARSE);
+    auto bad = nlohmann::json::parse(clip);
+    bad["actions"] = nlohmann::json::parse(R"([{"expression": "x", "intensity": 1, "keys": [[0, 1e20]]}])");
+    EXPECT_EQ(paste(b, bad.dump(), 0), MIEN_ERROR_PARSE);
+    EXPECT_NE(std::string(mien_last_error()).find("actions[0].keys[0][1] must be a whole number"), std::string::npos)
+        << mien_last_error();
+    bad["actions"][0]["keys"] = nlohmann::json::parse("[[0, 7]]");
+    EXPECT_EQ(paste(b, bad.dump(), 0), MIEN_ERROR_INVALID_ARGUMENT);  // the clip has no key 7
+    EXPECT_NE(std::string(mien_last_error()).find("names key [0, 7]"), std::string::npos) << mien_last_error();
     EXPECT_EQ(paste(b, clip, 0, nullptr, MIEN_PASTE_OVERWRITE_RANGE, 0.5), MIEN_ERROR_INVALID_ARGUMENT);
     EXPECT_NE(std::string(mien_last_error()).find("would land on frame"), std::string::npos);
     EXPECT_EQ(keys_of(b), before);
