@@ -8,8 +8,10 @@
    checks that its engine loaded;
 3. poses the demo's requirement set (examples/demo/requirements/demo_face.toml: physical
    limits of this face, left/right symmetry of the smile, the storyboard's timing);
-4. lays expressions from the expression library on the timeline with the add-on's operator:
-   default actions and seeded random ones;
+4. lays expressions from the expression library on the timeline with the add-on's operators:
+   default actions and seeded random ones, a repeated blink track (Repeat Expression), and a
+   smile performed on another rig and pasted onto the head with its values rescaled (Copy Keys,
+   Paste Keys);
 5. checks the animation with the add-on's Check operator, and writes the report;
 6. saves the .blend, reopens it and verifies that Mien's state came back;
 7. renders a frame mid-smile and plots the shape-key curves with their feasible bands.

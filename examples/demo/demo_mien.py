@@ -24,14 +24,18 @@ REQUIREMENT_FILES = [
 # then answers (an "aa" mouth shape) with a broad smile, blinks, and ends on a happy face.
 # (expression, start in seconds, variant, seed, intensity)
 TIMELINE = [
-    ("blink", 0.30, "DEFAULT", 0, 1.0),
     ("brow_raise", 0.90, "RANDOM", 7, 0.8),
-    ("blink", 2.00, "RANDOM", 3, 1.0),
     ("viseme_aa", 2.55, "DEFAULT", 0, 0.7),
-    ("broad_smile", 3.10, "DEFAULT", 0, 1.0),
-    ("blink", 4.20, "RANDOM", 4, 1.0),
     ("wink", 5.20, "DEFAULT", 0, 1.0),
 ]
+# Her blinks, one repeated track (paper 3.6): from 0.3 s to 4.8 s every 2-2.2 s (seeded random
+# intervals, clear of the smile's peak), each blink an action of its own, their spacing a
+# requirement.
+BLINK_TRACK = {"from_s": 0.30, "to_s": 4.80, "min_s": 2.0, "max_s": 2.2, "seed": 3}
+# Her smile, performed on another rig (Live Link Face's spelling, sliders up to 1.25) and pasted
+# onto the head at 3.1 s: values rescaled so that the two rigs' ranges correspond.
+PASTED_SMILE = {"expression": "broad_smile", "at_s": 3.10, "slider_max": 1.25,
+                "channels": ["MouthSmileLeft", "MouthSmileRight", "CheekSquintLeft", "CheekSquintRight"]}
 
 PLOT_CHANNELS = [
     "mouthSmileLeft", "mouthSmileRight", "cheekSquintLeft", "eyeBlinkLeft", "eyeBlinkRight",
@@ -109,7 +113,10 @@ def run(scene, head, repo, out, timer):
         _call(bpy.ops.mien.insert_expression, "inserting %s at frame %d" % (name, frame))
         inserted.append({"expression": name, "frame": frame, "variant": variant, "seed": seed,
                          "intensity": intensity})
+    inserted += lay_blink_track(scene, s, props, fps)
+    inserted.append(paste_smile(scene, head, props, fps))
     sessions.flush()
+    s = sessions.get_session(ctx)
     timer.step("lay %d expressions" % len(inserted))
 
     _call(bpy.ops.mien.check, "Check Requirements")
@@ -139,6 +146,49 @@ def run(scene, head, repo, out, timer):
         "plot_channels": channels,
         "plot_actions": spans,
     }
+
+
+def lay_blink_track(scene, s, props, fps):
+    """Repeat Expression over the track's range; the blinks laid, as timeline entries."""
+    t = BLINK_TRACK
+    props.expression, props.seed, props.intensity = "blink", t["seed"], 1.0
+    before = {a["id"] for a in s.model.actions()["actions"]}
+    _call(bpy.ops.mien.repeat_expression, "repeating blinks",
+          frame_start=int(round(t["from_s"] * fps)) + 1, frame_end=int(round(t["to_s"] * fps)) + 1,
+          min_interval=t["min_s"], max_interval=t["max_s"], random=True)
+    return [{"expression": "blink", "frame": int(a["start"]), "variant": "REPEATED",
+             "seed": a["seed"] % 1000, "intensity": 1.0}
+            for a in s.model.actions()["actions"] if a["id"] not in before]
+
+
+def paste_smile(scene, head, props, fps):
+    """The smile inserted on a stand-in of another rig, copied, the rig removed, then pasted."""
+    from mien import compat, sessions
+    p = PASTED_SMILE
+    mesh = bpy.data.meshes.new("OtherRig")
+    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [(0, 1, 2)])
+    other = bpy.data.objects.new("OtherRig", mesh)
+    scene.collection.objects.link(other)
+    other.shape_key_add(name="Basis")
+    for name in p["channels"]:
+        other.shape_key_add(name=name, from_mix=False).slider_max = p["slider_max"]
+    bpy.context.view_layer.objects.active = other
+    _call(bpy.ops.mien.load_expressions, "loading the expression library on the other rig")
+    props.expression, props.expression_choice, props.intensity = p["expression"], "DEFAULT", 1.0
+    scene.frame_set(1)
+    _call(bpy.ops.mien.insert_expression, "inserting %s on the other rig" % p["expression"])
+    for fc in compat.key_fcurves(mesh.shape_keys):
+        fc.keyframe_points.foreach_set("select_control_point", [True] * len(fc.keyframe_points))
+    _call(bpy.ops.mien.copy_keys, "copying the other rig's smile")
+    bpy.data.objects.remove(other)
+    bpy.data.meshes.remove(mesh)
+    sessions.drop_sessions()
+    bpy.context.view_layer.objects.active = head
+    frame = int(round(p["at_s"] * fps)) + 1
+    scene.frame_set(frame)
+    _call(bpy.ops.mien.paste_keys, "pasting the smile at frame %d" % frame)
+    return {"expression": p["expression"], "frame": frame, "variant": "PASTED", "seed": 0,
+            "intensity": round(1.0 / p["slider_max"], 3)}
 
 
 def _requirement_list(requirements):
