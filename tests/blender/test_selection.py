@@ -132,12 +132,18 @@ def _state(obj, channels):
     return {ch: keys(obj, ch) for ch in channels}
 
 
-def test_paste_undo_and_redo_are_exact(clipboard):
+def _copied_blink():
+    """The demo head with a blink at frame 20, its keys copied; returns the head."""
     head = _head()
     _enable(head)
     _insert("blink", 20)
     _select_only(head, {ch: (20, 40) for ch in BLINK})
     assert bpy.ops.mien.copy_keys() == {'FINISHED'}
+    return head
+
+
+def test_paste_undo_and_redo_are_exact(clipboard):
+    head = _copied_blink()
     bpy.ops.ed.undo_push(message="copied")
     before = _state(head, BLINK)
     bpy.context.scene.frame_set(80)
@@ -210,3 +216,24 @@ def test_clipboard_errors_and_shortcuts(clipboard):
     assert selection.modal_factor(0, 400, 0.5, 3.0) == (3.0, True)
     assert selection.modal_factor(0, 200, 0.5, 3.0) == (2.0, False)
     assert engine.available()
+
+
+def test_paste_into_channels_without_curves(clipboard):
+    """Shape keys that were never animated get their F-curves from the paste."""
+    head = _copied_blink()
+    blink = {ch: keys(head, ch) for ch in BLINK}
+    mesh = bpy.data.meshes.new("Bare")
+    mesh.from_pydata([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [], [(0, 1, 2)])
+    bare = bpy.data.objects.new("Bare", mesh)
+    bpy.context.scene.collection.objects.link(bare)
+    bare.shape_key_add(name="Basis")
+    for name in ("eyeBlink_L", "eyeBlink_R"):
+        bare.shape_key_add(name=name, from_mix=False)
+    _enable(bare)
+    assert fcurve(bare, "eyeBlink_L") is None
+    bpy.context.scene.frame_set(50)
+    assert bpy.ops.mien.paste_keys() == {'FINISHED'}
+    for ch, name in zip(BLINK, ("eyeBlink_L", "eyeBlink_R")):
+        assert [k for k, _ in keys(bare, name)] == [50 + k - 20 for k, _ in blink[ch]]
+        assert [v for _, v in keys(bare, name)] == pytest.approx([v for _, v in blink[ch]], abs=1e-4)
+    assert len(session().model.actions()["actions"]) == 1
