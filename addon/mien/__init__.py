@@ -22,7 +22,8 @@ if "bpy" in locals():
     import importlib
     for _m in ("engine", "compat", "curves", "keydiff", "persistence", "inserts", "enforcement",
                "session", "sessions", "checking", "local_constraints", "handlers", "props", "ops",
-               "ui", "overlay", "lipsync", "lipsync_ops", "lipsync_ui", "lipsync_overlay"):
+               "ui", "overlay", "lipsync", "lipsync_ops", "lipsync_ui", "lipsync_overlay",
+               "selection", "selection_ops"):
         if _m in locals():
             importlib.reload(locals()[_m])
 
@@ -30,10 +31,11 @@ import bpy  # noqa: E402
 
 from . import engine  # noqa: E402
 from . import (compat, curves, keydiff, persistence, inserts, enforcement,  # noqa: E402,F401
-               session, sessions, checking, local_constraints, handlers, props, ops, ui, overlay)
+               session, sessions, checking, local_constraints, handlers, props, ops, ui, overlay,
+               selection, selection_ops)
 from . import lipsync, lipsync_ops, lipsync_ui, lipsync_overlay  # noqa: E402,F401
 
-_modules = (props, ops, ui, overlay, handlers, lipsync_ops, lipsync_ui, lipsync_overlay)
+_modules = (props, ops, ui, selection_ops, overlay, handlers, lipsync_ops, lipsync_ui, lipsync_overlay)
 
 
 def register():
