@@ -46,7 +46,12 @@ void expect_ok(mien_status s, benchmark::State* state, const char* what) {
     if (s != MIEN_OK && state) state->SkipWithError((std::string(what) + ": " + mien_last_error()).c_str());
 }
 
-size_t heap_in_use() { return mallinfo2().uordblks; }
+// Bytes malloc has handed out and not taken back: small blocks and the large ones it maps
+// separately (a model's big arrays), which uordblks alone leaves out.
+size_t heap_in_use() {
+    const auto info = mallinfo2();
+    return info.uordblks + info.hblkhd;
+}
 
 struct Take {
     mien_model* m = nullptr;

@@ -652,8 +652,7 @@ json check_take(const Take& take, const CheckSettings& settings, size_t& keys, b
     expect(mien_check_mode(model.get(), 1), "cannot enter checking mode");
     keys = 0;
     std::vector<mien_channel_id> ids;
-    // Channels and the expression library first, while the model is empty (every C ABI call
-    // that changes a model snapshots it to roll a failure back).
+    // Channels and the expression library first, while the model is empty.
     for (const auto& ch : take.channels) {
         mien_channel_id id = 0;
         expect(mien_channel_add(model.get(), ch.name.c_str(), ch.value_min, ch.value_max, ch.neutral, &id),
@@ -664,16 +663,15 @@ json check_take(const Take& take, const CheckSettings& settings, size_t& keys, b
         expect(mien_expressions_load(model.get(), settings.expressions->string().c_str()),
                fmt::format("cannot load the expression library {}", settings.expressions->string()));
     timings.mark("channels");
-    // Then the keys, through the engine's C++ model (through mien_channel_set_cps each channel
-    // would copy the growing model), and the requirements after them, so that local
-    // requirements find the keys they name. A failure discards the model anyway.
+    // Then the keys, and the requirements after them, so that local requirements find the keys
+    // they name.
     for (size_t c = 0; c < take.channels.size(); ++c) {
         const auto& ch = take.channels[c];
-        try {
-            model->model.set_cps(ids[c], ch.times, ch.values);
-        } catch (const mien::Error& e) {
-            throw InputError(e.what());
-        }
+        if (ch.times.size() > static_cast<size_t>(std::numeric_limits<int32_t>::max()))
+            throw InputError(fmt::format("channel '{}' has more keys than the engine takes", ch.name));
+        if (mien_channel_set_cps(model.get(), ids[c], ch.times.data(), ch.values.data(),
+                                 static_cast<int32_t>(ch.times.size()), nullptr) != MIEN_OK)
+            throw InputError(mien_last_error());
         keys += ch.times.size();
     }
     // Seconds in requirements count from a take's first row (frame 1). A scene's are counted as

@@ -12,6 +12,15 @@
 
 namespace mien {
 
+// Every MIEN_BLOCK_* flag.
+inline constexpr uint32_t kBlockingFlags = MIEN_BLOCK_LOCAL | MIEN_BLOCK_LEFT_TO_RIGHT | MIEN_BLOCK_KEEP_TIMING |
+                                           MIEN_BLOCK_KEEP_VALUES | MIEN_BLOCK_KEEP_VIOLATIONS;
+
+// Blocking flags given to an entry point (`what`: "blocking", "keep"): unknown ones are refused.
+inline void check_blocking_flags(uint32_t flags, const char* what) {
+    if (flags & ~kBlockingFlags) fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("unknown {} flags 0x{:x}", what, flags));
+}
+
 // A blocking policy: NULL is the default (local, 24 frames); unknown flags and a window that
 // is not a finite number of frames, 0 or more, are refused.
 inline BlockingPolicy policy_of(const mien_blocking_policy* p) {
@@ -20,9 +29,7 @@ inline BlockingPolicy policy_of(const mien_blocking_policy* p) {
         policy.flags = p->flags;
         policy.window = p->window;
     }
-    constexpr uint32_t known = MIEN_BLOCK_LOCAL | MIEN_BLOCK_LEFT_TO_RIGHT | MIEN_BLOCK_KEEP_TIMING |
-                               MIEN_BLOCK_KEEP_VALUES | MIEN_BLOCK_KEEP_VIOLATIONS;
-    if (policy.flags & ~known) fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("unknown blocking flags 0x{:x}", policy.flags));
+    check_blocking_flags(policy.flags, "blocking");
     if (!(policy.window >= 0) || std::isinf(policy.window))
         fail(MIEN_ERROR_INVALID_ARGUMENT, "the local window must be a finite number of frames, 0 or more");
     return policy;

@@ -263,9 +263,9 @@ MIEN_API mien_status mien_solve_keeping(mien_model* model, int32_t choice, uint6
         Model& m = model_of(model);
         if (choice < MIEN_CHOICE_DEFAULT || choice > MIEN_CHOICE_BEST)
             fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("unknown choice {}", choice));
-        constexpr uint32_t kKnown = MIEN_BLOCK_LOCAL | MIEN_BLOCK_LEFT_TO_RIGHT | MIEN_BLOCK_KEEP_TIMING |
-                                    MIEN_BLOCK_KEEP_VALUES;
-        if (keep_flags & ~kKnown) fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("unknown keep flags {:#x}", keep_flags));
+        check_blocking_flags(keep_flags, "keep");
+        if (keep_flags & MIEN_BLOCK_KEEP_VIOLATIONS)
+            fail(MIEN_ERROR_INVALID_ARGUMENT, "MIEN_BLOCK_KEEP_VIOLATIONS applies to edits, not to a whole-take solution");
         if (keep_flags & MIEN_BLOCK_LOCAL)
             fail(MIEN_ERROR_INVALID_ARGUMENT,
                  "MIEN_BLOCK_LOCAL is measured from the CPs a change sets, and a solution sets none: "

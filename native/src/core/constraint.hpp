@@ -31,11 +31,11 @@ const char* to_string(ConstraintKind kind);
 struct Constraint {
     ConstraintKind kind = ConstraintKind::Range;
     uint8_t arity = 0;
+    bool alive = true;  // beside the other bytes: one per constraint, 64 bytes in all
     std::array<VarId, 4> vars{};
     Interval allowed;  // I
     ExprPtr expr;      // General only; its slots are vars[0..arity)
     RequirementId requirement = kBuiltinOrdering;
-    bool alive = true;
 
     // Value of the constraint function at a point (x given per slot). NaN if undefined.
     double function_value(const double* x) const;

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
-#include <unordered_set>
 
 #include "core/error.hpp"
 
@@ -64,11 +63,11 @@ void Model::roll_back_change() {
     auto truncate = [](auto& v, size_t n) { v.erase(v.begin() + static_cast<std::ptrdiff_t>(n), v.end()); };
     truncate(channels_, c.channels);
     truncate(ordering_, c.channels);
-    truncate(cps_, c.cps);
-    truncate(vars_, c.vars);
-    truncate(var_constraints_, c.vars);
-    truncate(constraints_, c.constraints);
-    truncate(cores_, c.constraints);
+    cps_.truncate(c.cps);
+    vars_.truncate(c.vars);
+    var_constraints_.truncate(c.vars);
+    constraints_.truncate(c.constraints);
+    cores_.truncate(c.constraints);
     truncate(requirements_, c.requirements);
     truncate(requirement_alive_, c.requirements);
     alive_constraints_ = c.alive_constraints;
@@ -367,10 +366,9 @@ void Model::remove_cp(CpId id) {
             const Requirement& r = requirements_[i];
             if (!requirement_alive_[i] || !r.posed || r.tmpl.tuples != TupleKind::Paired || !r.tmpl.align) continue;
             if (r.tuples.empty()) continue;
-            for (const auto& [pair, list] : r.tuples[0]) {
-                if (pair.size() != 2) continue;
-                if (pair[0] == id) partners.push_back(pair[1]);
-                if (pair[1] == id) partners.push_back(pair[0]);
+            for (const auto [pair, list] : r.tuples[0]) {
+                if (pair.first == id) partners.push_back(pair.second);
+                if (pair.second == id) partners.push_back(pair.first);
             }
         }
     }
@@ -430,19 +428,9 @@ void Model::drop_broken_fixed_tuples() {
     // CPs: once a constraint of it died with a CP, the rest goes too, and its dead ids (which
     // new constraints reuse) must not stay listed as its own.
     for (const RequirementId live : live_requirements_) {
-        Requirement& r = requirements_[static_cast<size_t>(live)];
+        const Requirement& r = requirements_[static_cast<size_t>(live)];
         if (r.tmpl.tuples != TupleKind::Fixed || r.tuples.empty()) continue;
-        auto& map = r.tuples[0];
-        for (auto it = map.begin(); it != map.end();) {
-            bool dead = false;
-            for (ConstraintId k : it->second) dead = dead || !constraints_[k].alive;
-            if (dead) {
-                for (ConstraintId k : it->second) remove_constraint(k);
-                it = erase_tuple(live, 0, it);
-            } else {
-                ++it;
-            }
-        }
+        erase_tuples_unless(live, 0, [&](size_t i) { return tuple_alive(r.tuples[0], i); });
     }
 }
 
@@ -455,17 +443,8 @@ void Model::drop_dead_template_tuples(ChannelId c) {
         if (!requirement_alive_[i] || t.tuples == TupleKind::Fixed || !template_covers(t, c)) continue;
         const size_t slot = t.tuples == TupleKind::Paired ? 0 : static_cast<size_t>(c) + 1;
         if (requirements_[i].tuples.size() <= slot) continue;
-        auto& map = requirements_[i].tuples[slot];
-        for (auto it = map.begin(); it != map.end();) {
-            bool dead = false;
-            for (ConstraintId k : it->second) dead = dead || !constraints_[k].alive;
-            if (!dead) {
-                ++it;
-                continue;
-            }
-            for (ConstraintId k : it->second) remove_constraint(k);
-            it = erase_tuple(static_cast<RequirementId>(i), slot, it);
-        }
+        const TupleTable& table = requirements_[i].tuples[slot];
+        erase_tuples_unless(live, slot, [&](size_t j) { return tuple_alive(table, j); });
     }
 }
 
@@ -631,7 +610,7 @@ void Model::remove_requirement(RequirementId id) {
         });
     }
     r.tmpl = Template{};
-    std::vector<Requirement::TupleMap>().swap(r.tuples);
+    std::vector<TupleTable>().swap(r.tuples);
     requirement_alive_[static_cast<size_t>(id)] = false;
     const auto live = std::lower_bound(live_requirements_.begin(), live_requirements_.end(), id);
     const auto position = live - live_requirements_.begin();
@@ -657,11 +636,11 @@ void Model::set_posed(RequirementId id, bool posed) {
 
 void Model::retract(RequirementId id) {
     Requirement& r = requirements_[static_cast<size_t>(id)];
-    for (auto& map : r.tuples)
-        for (auto& [key, list] : map)
+    for (const TupleTable& table : r.tuples)
+        for (const auto [key, list] : table)
             for (ConstraintId k : list) remove_constraint(k);
     if (logs_requirement(id)) {
-        auto old = std::make_shared<std::vector<Requirement::TupleMap>>(std::move(r.tuples));
+        auto old = std::make_shared<std::vector<TupleTable>>(std::move(r.tuples));
         on_undo([id, old](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples = std::move(*old); });
     }
     r.tuples.clear();
@@ -670,8 +649,8 @@ void Model::retract(RequirementId id) {
 std::vector<ConstraintId> Model::constraints_of_requirement(RequirementId id) const {
     std::vector<ConstraintId> out;
     if (!valid_requirement(id)) return out;
-    for (const auto& map : requirements_[static_cast<size_t>(id)].tuples)
-        for (const auto& [key, list] : map)
+    for (const TupleTable& table : requirements_[static_cast<size_t>(id)].tuples)
+        for (const auto [key, list] : table)
             for (ConstraintId k : list)
                 if (constraints_[k].alive) out.push_back(k);
     std::sort(out.begin(), out.end());
@@ -745,12 +724,12 @@ void Model::align_pair(const Template& t) {
 void Model::expand_channel(RequirementId id, ChannelId c) {
     Requirement& r = requirements_[static_cast<size_t>(id)];
     const Template& t = r.tmpl;
-    std::vector<std::vector<CpId>> tuples;
+    std::vector<TupleKey> tuples;
     auto in_range = [&](CpId p) { return t.time_range.contains(cp_time(p)); };
     switch (t.tuples) {
         case TupleKind::EachCp:
             for (CpId p : channels_[c].cps)
-                if (in_range(p)) tuples.push_back({p});
+                if (in_range(p)) tuples.push_back({p, -1});
             break;
         case TupleKind::Consecutive: {
             const auto& list = channels_[c].cps;
@@ -784,91 +763,110 @@ void Model::expand_channel(RequirementId id, ChannelId c) {
         case TupleKind::Fixed: {
             bool all = true;
             for (CpId p : t.cps) all = all && valid_cp(p);
-            if (all) tuples.push_back(t.cps);
+            if (all) tuples.push_back({t.cps[0], t.cps.size() > 1 ? t.cps[1] : -1});
             break;
         }
     }
     sync_tuples(id, std::move(tuples), t.tuples == TupleKind::EachCp || t.tuples == TupleKind::Consecutive, c);
 }
 
-void Model::sync_tuples(RequirementId id, std::vector<std::vector<CpId>> tuples, bool restrict_to_channel,
-                        ChannelId channel) {
+void Model::sync_tuples(RequirementId id, std::vector<TupleKey> tuples, bool restrict_to_channel, ChannelId channel) {
     const size_t slot = restrict_to_channel ? static_cast<size_t>(channel) + 1 : 0;
-    {
-        Requirement& r = requirements_[static_cast<size_t>(id)];
-        if (r.tuples.size() <= slot) {
-            if (logs_requirement(id))
-                on_undo([id, size = r.tuples.size()](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples.resize(size); });
-            r.tuples.resize(slot + 1);
-        }
-    }
-    auto& map = requirements_[static_cast<size_t>(id)].tuples[slot];
+    const TupleTable& table = tuple_table(id, slot);
     // Remove tuples no longer generated, and any whose constraints died with a CP.
-    std::unordered_set<std::vector<CpId>, Requirement::TupleHash> wanted;
-    if (!map.empty()) {
-        wanted.reserve(tuples.size() * 2);
-        for (const auto& tuple : tuples) wanted.insert(tuple);
+    if (!table.empty()) {
+        std::vector<TupleKey> wanted = tuples;
+        std::sort(wanted.begin(), wanted.end());
+        erase_tuples_unless(id, slot, [&](size_t i) {
+            return tuple_alive(table, i) && std::binary_search(wanted.begin(), wanted.end(), table.key(i));
+        });
     }
-    for (auto it = map.begin(); it != map.end();) {
-        bool stale = false;
-        for (ConstraintId k : it->second) stale = stale || !constraints_[k].alive;
-        if (!wanted.count(it->first) || stale) {
-            for (ConstraintId k : it->second) remove_constraint(k);
-            it = erase_tuple(id, slot, it);
-        } else {
-            ++it;
-        }
-    }
-    if (map.empty()) {
-        map.reserve(tuples.size());
-        // One inverse for the whole refill: when it runs, the map holds exactly what this adds.
+    if (table.empty()) {
+        // One inverse for the whole refill: when it runs, the table holds exactly what this adds.
         if (logs_requirement(id))
             on_undo([id, slot](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples[slot].clear(); });
         const auto& patterns = requirements_[static_cast<size_t>(id)].tmpl.patterns;
-        for (auto& tuple : tuples) {
-            std::vector<ConstraintId> made;
-            made.reserve(patterns.size());
+        std::vector<ConstraintId> made;
+        made.reserve(tuples.size() * patterns.size());
+        for (const TupleKey& tuple : tuples)
             for (const auto& p : patterns) made.push_back(instantiate(p, tuple, id));
-            map.emplace(std::move(tuple), std::move(made));
-        }
+        requirements_[static_cast<size_t>(id)].tuples[slot].assign(std::move(tuples), std::move(made),
+                                                                    static_cast<uint32_t>(patterns.size()));
         return;
     }
-    for (auto& tuple : tuples)
-        if (!map.count(tuple)) add_tuple(id, slot, std::move(tuple));
+    for (const TupleKey& tuple : tuples)
+        if (!table.contains(tuple)) add_tuple(id, slot, tuple);
 }
 
-void Model::add_tuple(RequirementId id, size_t slot, std::vector<CpId> tuple) {
+TupleTable& Model::tuple_table(RequirementId id, size_t slot) {
     Requirement& r = requirements_[static_cast<size_t>(id)];
     if (r.tuples.size() <= slot) {
         if (logs_requirement(id))
             on_undo([id, size = r.tuples.size()](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples.resize(size); });
         r.tuples.resize(slot + 1);
     }
-    std::vector<ConstraintId> made;
-    made.reserve(r.tmpl.patterns.size());
-    for (const auto& p : requirements_[static_cast<size_t>(id)].tmpl.patterns) made.push_back(instantiate(p, tuple, id));
-    auto& map = requirements_[static_cast<size_t>(id)].tuples[slot];
-    if (logs_requirement(id))
-        on_undo([id, slot, tuple](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples[slot].erase(tuple); });
-    map.emplace(std::move(tuple), std::move(made));
+    return r.tuples[slot];
 }
 
-void Model::remove_tuple(RequirementId id, size_t slot, const std::vector<CpId>& tuple) {
+bool Model::tuple_alive(const TupleTable& table, size_t index) const {
+    for (ConstraintId k : table.constraints(index))
+        if (!constraints_[k].alive) return false;
+    return true;
+}
+
+void Model::add_tuple(RequirementId id, size_t slot, const TupleKey& tuple) {
+    tuple_table(id, slot);
+    const auto& patterns = requirements_[static_cast<size_t>(id)].tmpl.patterns;
+    std::vector<ConstraintId> made;
+    made.reserve(patterns.size());
+    for (const auto& p : patterns) made.push_back(instantiate(p, tuple, id));
+    TupleTable& table = requirements_[static_cast<size_t>(id)].tuples[slot];
+    if (logs_requirement(id))
+        on_undo([id, slot, tuple](Model& m) {
+            TupleTable& t = m.requirements_[static_cast<size_t>(id)].tuples[slot];
+            t.erase(t.find(tuple));
+        });
+    table.insert(tuple, made);
+}
+
+void Model::remove_tuple(RequirementId id, size_t slot, const TupleKey& tuple) {
     Requirement& r = requirements_[static_cast<size_t>(id)];
     if (r.tuples.size() <= slot) return;
-    auto it = r.tuples[slot].find(tuple);
-    if (it == r.tuples[slot].end()) return;
-    for (ConstraintId k : it->second) remove_constraint(k);
-    erase_tuple(id, slot, it);
+    const size_t i = r.tuples[slot].find(tuple);
+    if (i == TupleTable::npos) return;
+    for (ConstraintId k : r.tuples[slot].constraints(i)) remove_constraint(k);
+    erase_tuple(id, slot, i);
 }
 
-Requirement::TupleMap::iterator Model::erase_tuple(RequirementId id, size_t slot, Requirement::TupleMap::iterator it) {
-    auto& map = requirements_[static_cast<size_t>(id)].tuples[slot];
-    if (!logs_requirement(id)) return map.erase(it);
-    auto next = std::next(it);
-    auto node = std::make_shared<Requirement::TupleMap::node_type>(map.extract(it));
-    on_undo([id, slot, node](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples[slot].insert(std::move(*node)); });
-    return next;
+void Model::erase_tuple(RequirementId id, size_t slot, size_t index) {
+    TupleTable& table = requirements_[static_cast<size_t>(id)].tuples[slot];
+    if (logs_requirement(id)) {
+        const auto ids = table.constraints(index);
+        on_undo([id, slot, key = table.key(index), list = std::vector<ConstraintId>(ids.begin(), ids.end())](Model& m) {
+            m.requirements_[static_cast<size_t>(id)].tuples[slot].insert(key, list);
+        });
+    }
+    table.erase(index);
+}
+
+template <class Keep>
+void Model::erase_tuples_unless(RequirementId id, size_t slot, Keep&& keep) {
+    TupleTable& table = requirements_[static_cast<size_t>(id)].tuples[slot];
+    std::vector<bool> kept(table.size());
+    bool any = false;
+    for (size_t i = 0; i < table.size(); ++i) {
+        kept[i] = keep(i);
+        if (kept[i]) continue;
+        any = true;
+        for (ConstraintId k : table.constraints(i)) remove_constraint(k);
+    }
+    if (!any) return;
+    // The table before, whole: this pass costs as much as the copy.
+    if (logs_requirement(id))
+        on_undo([id, slot, old = std::make_shared<TupleTable>(table)](Model& m) {
+            m.requirements_[static_cast<size_t>(id)].tuples[slot] = std::move(*old);
+        });
+    table.erase_unless([&](size_t i) { return kept[i]; });
 }
 
 bool Model::expands_locally(const Template& t) const {
@@ -895,8 +893,8 @@ void Model::reexpand_next_to(ChannelId c, CpId inserted, CpId removed, int32_t i
         }
         const size_t slot = static_cast<size_t>(c) + 1;
         if (t.tuples == TupleKind::EachCp) {
-            if (inserted >= 0) add_tuple(id, slot, {key});
-            else remove_tuple(id, slot, {key});
+            if (inserted >= 0) add_tuple(id, slot, {key, -1});
+            else remove_tuple(id, slot, {key, -1});
             continue;
         }
         // Consecutive: P-Q becomes P-R and R-Q, or back.
@@ -912,9 +910,12 @@ void Model::reexpand_next_to(ChannelId c, CpId inserted, CpId removed, int32_t i
     }
 }
 
-ConstraintId Model::instantiate(const ConstraintPattern& p, const std::vector<CpId>& tuple, RequirementId req) {
+ConstraintId Model::instantiate(const ConstraintPattern& p, const TupleKey& tuple, RequirementId req) {
+    const Template& t = requirements_[static_cast<size_t>(req)].tmpl;
+    // A fixed template's tuple is its own CPs; the key names only the first two.
+    auto cp_at = [&](uint8_t i) { return t.tuples == TupleKind::Fixed ? t.cps[i] : i == 0 ? tuple.first : tuple.second; };
     return add_constraint(mien::instantiate(p, req, [&](Slot slot) {
-        const ControlPoint& point = cp(tuple[slot.cp]);
+        const ControlPoint& point = cp(cp_at(slot.cp));
         return slot.kind == VarKind::Time ? point.time_var : point.value_var;
     }));
 }

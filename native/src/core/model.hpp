@@ -7,13 +7,14 @@
 #include <optional>
 #include <span>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
+#include "core/chunked_array.hpp"
 #include "core/constraint.hpp"
 #include "core/constraint_list.hpp"
 #include "core/interval.hpp"
 #include "core/requirement.hpp"
+#include "core/tuple_table.hpp"
 #include "core/undo_log.hpp"
 
 namespace mien {
@@ -42,29 +43,21 @@ struct ControlPoint {
 
 struct Variable {
     VarKind kind = VarKind::Value;
+    bool alive = true;
     CpId cp = -1;
     int64_t value = 0;    // grid index of the current value
     double exact = 0;     // the current value as given (may lie between grid points)
     int64_t base_lo = 0;  // grid indices of the variable's own domain
     int64_t base_hi = 0;
-    bool alive = true;
 };
 
 struct Requirement {
     RequirementInfo info;
     Template tmpl;
     bool posed = true;
-    // Generated constraints keyed by their CP tuple, so re-expansion keeps unchanged ones;
-    // one map per channel (index channel + 1; index 0 holds cross-channel and fixed tuples).
-    struct TupleHash {
-        size_t operator()(const std::vector<CpId>& tuple) const noexcept {
-            uint64_t h = 1469598103934665603ull;  // FNV-1a over the ids
-            for (CpId id : tuple) h = (h ^ static_cast<uint64_t>(id)) * 1099511628211ull;
-            return static_cast<size_t>(h);
-        }
-    };
-    using TupleMap = std::unordered_map<std::vector<CpId>, std::vector<ConstraintId>, TupleHash>;
-    std::vector<TupleMap> tuples;
+    // Generated constraints by their CP tuple, so re-expansion keeps unchanged ones; one table
+    // per channel (index channel + 1; index 0 holds cross-channel and fixed tuples).
+    std::vector<TupleTable> tuples;
 };
 
 class Model {
@@ -214,10 +207,16 @@ private:
     void erase_ordering(ChannelId c, int32_t position);
     void note_journal();  // empties an overgrown journal
     void fail_if_injected();
-    // A tuple of a requirement's map `slot` gains or loses its constraints.
-    void add_tuple(RequirementId id, size_t slot, std::vector<CpId> tuple);
-    void remove_tuple(RequirementId id, size_t slot, const std::vector<CpId>& tuple);
-    Requirement::TupleMap::iterator erase_tuple(RequirementId id, size_t slot, Requirement::TupleMap::iterator it);
+    // A requirement's table `slot` (made if missing), and a tuple of it gaining or losing its
+    // constraints.
+    TupleTable& tuple_table(RequirementId id, size_t slot);
+    void add_tuple(RequirementId id, size_t slot, const TupleKey& tuple);
+    void remove_tuple(RequirementId id, size_t slot, const TupleKey& tuple);
+    void erase_tuple(RequirementId id, size_t slot, size_t index);
+    // Removes the tuples for which keep(index) is false, with their constraints, in one pass.
+    template <class Keep>
+    void erase_tuples_unless(RequirementId id, size_t slot, Keep&& keep);
+    bool tuple_alive(const TupleTable& table, size_t index) const;
     // Templates after one CP was inserted at `index` of channel c, or removed from there
     // (the other id is -1): only the tuples next to it change, for templates whose tuples are
     // single CPs or neighbours over the whole take; the others are expanded again on the
@@ -234,19 +233,18 @@ private:
     bool template_covers(const Template& t, ChannelId c) const;
     void drop_broken_fixed_tuples();
     void drop_dead_template_tuples(ChannelId c);
-    void sync_tuples(RequirementId id, std::vector<std::vector<CpId>> tuples, bool restrict_to_channel,
-                     ChannelId channel);
-    ConstraintId instantiate(const ConstraintPattern& p, const std::vector<CpId>& tuple, RequirementId req);
+    void sync_tuples(RequirementId id, std::vector<TupleKey> tuples, bool restrict_to_channel, ChannelId channel);
+    ConstraintId instantiate(const ConstraintPattern& p, const TupleKey& tuple, RequirementId req);
     void align_pair(const Template& t);
 
     ModelOptions options_;
     Grid time_grid_, value_grid_;
     std::vector<Channel> channels_;
-    std::vector<ControlPoint> cps_;  // indexed by CpId; removed ones have channel -1
-    std::vector<Variable> vars_;
-    std::vector<Constraint> constraints_;
-    std::vector<ConstraintCore> cores_;  // parallel to constraints_
-    std::vector<ConstraintList> var_constraints_;
+    ChunkedArray<ControlPoint> cps_;  // indexed by CpId; removed ones have channel -1
+    ChunkedArray<Variable> vars_;
+    ChunkedArray<Constraint> constraints_;
+    ChunkedArray<ConstraintCore> cores_;  // parallel to constraints_
+    ChunkedArray<ConstraintList> var_constraints_;
     std::vector<ConstraintId> free_constraint_ids_;
     size_t alive_constraints_ = 0;
     // Ordering constraints per channel: ordering_[c][j] links cps[j] and cps[j+1].

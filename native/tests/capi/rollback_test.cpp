@@ -65,7 +65,7 @@ constraint = "(v1 - v0) / (t1 - t0) in [-{2}/s, {2}/s]"
                        n, kChannels[n % 5], speed);
 }
 
-// Everything the model holds, in a stable order (hash maps sorted), ids included: a rollback
+// Everything the model holds, in a stable order, ids included: a rollback
 // must give back the same ids, not only an equivalent model.
 std::string dump(mien_model* h) {
     const Model& m = h->model;
@@ -107,8 +107,8 @@ std::string dump(mien_model* h) {
         o += fmt::format("requirement {} {} posed {}\n", r, m.requirement_label(id), req.posed);
         std::vector<std::string> tuples;
         for (size_t slot = 0; slot < req.tuples.size(); ++slot)
-            for (const auto& [tuple, ids] : req.tuples[slot])
-                tuples.push_back(fmt::format("  {}: {} -> {}", slot, fmt::join(tuple, ","), fmt::join(ids, ",")));
+            for (const auto [tuple, ids] : req.tuples[slot])
+                tuples.push_back(fmt::format("  {}: {},{} -> {}", slot, tuple.first, tuple.second, fmt::join(ids, ",")));
         std::sort(tuples.begin(), tuples.end());
         for (const auto& t : tuples) o += t + "\n";
     }
@@ -347,8 +347,8 @@ TEST(Rollback, LocalTemplateUpdatesMatchAFullExpansion) {
         for (size_t r = 0; r < mm.requirement_slots(); ++r) {
             const auto id = static_cast<RequirementId>(r);
             if (!mm.requirement_alive(id)) continue;
-            for (const auto& map : mm.requirement(id).tuples)
-                for (const auto& [tuple, ids] : map)
+            for (const auto& table : mm.requirement(id).tuples)
+                for (const auto [tuple, ids] : table)
                     for (ConstraintId k : ids)
                         ASSERT_TRUE(mm.constraint(k).alive) << step << " " << what << " -> " << st << " " << mm.requirement_label(id) << " " << mien_last_error();
         }
@@ -375,9 +375,10 @@ TEST(Rollback, LocalTemplateUpdatesMatchAFullExpansion) {
                     expected.insert({list[j], list[j + 1]});
             }
         }
-        for (const auto& map : req.tuples)
-            for (const auto& [tuple, ids] : map) {
-                actual.insert(tuple);
+        for (const auto& table : req.tuples)
+            for (const auto [tuple, ids] : table) {
+                if (tuple.second >= 0) actual.insert({tuple.first, tuple.second});
+                else actual.insert({tuple.first});
                 for (ConstraintId k : ids) EXPECT_TRUE(m.constraint(k).alive) << m.requirement_label(id);
             }
         EXPECT_EQ(actual, expected) << m.requirement_label(id);
