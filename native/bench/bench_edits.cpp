@@ -159,7 +159,7 @@ void BM_WithdrawPose(benchmark::State& state) {
 }
 
 // 10,000 random cycles (insert, remove, a one-key change, a local constraint added and
-// removed), on a fresh take: the time per cycle of the last thousand against the first, and
+// removed, and every tenth cycle a one-channel set withdrawn and posed), on a fresh take: the time per cycle of the last thousand against the first, and
 // the heap in use at the end against after the first thousand (the first edits fill the
 // per-thread pools of scratch buffers, a few MB sized to the model, which are then reused).
 void BM_ManyCycles(benchmark::State& state) {
@@ -167,6 +167,7 @@ void BM_ManyCycles(benchmark::State& state) {
     for (auto _ : state) {
         state.PauseTiming();
         auto take = make_take(n, &state);
+        expect_ok(mien_requirements_load_string(take->m, kJawSet, "jaw.toml"), &state, "jaw set");
         std::mt19937_64 rng(1);
         const size_t heap_start = heap_in_use();
         size_t heap_warm = 0;
@@ -186,6 +187,10 @@ void BM_ManyCycles(benchmark::State& state) {
             mien_requirement_id local = -1;
             if (mien_local_add(take->m, "hold", MIEN_LOCAL_VALUE_RANGE, &cp, 1, 0, 1, &kLocal, &local) == MIEN_OK)
                 mien_requirement_remove(take->m, local);
+            if (cycle % 10 == 0) {
+                expect_ok(mien_set_posed(take->m, "jaw", 0), &state, "withdraw");
+                expect_ok(mien_set_posed(take->m, "jaw", 1), &state, "pose");
+            }
             if (cycle == 1000) heap_warm = heap_in_use();
             if (cycle % 1000 == 0) {
                 const auto now = std::chrono::steady_clock::now();

@@ -29,9 +29,7 @@ std::string read_file(const char* path) {
 template <typename Pred>
 size_t pose_where(mien_model* m, bool posed, Pred pred) {
     size_t n = 0;
-    for (size_t i = 0; i < m->model.requirement_slots(); ++i) {
-        auto id = static_cast<RequirementId>(i);
-        if (!m->model.requirement_alive(id)) continue;
+    for (const RequirementId id : m->model.live_requirements()) {
         if (!pred(m->model.requirement(id).info)) continue;
         m->model.set_posed(id, posed);
         ++n;
@@ -47,9 +45,7 @@ size_t pose_where(mien_model* m, bool posed, Pred pred) {
 
 std::vector<std::string> set_names(const mien_model* m) {
     std::set<std::string> names;
-    for (size_t i = 0; i < m->model.requirement_slots(); ++i)
-        if (m->model.requirement_alive(static_cast<RequirementId>(i)))
-            names.insert(m->model.requirement(static_cast<RequirementId>(i)).info.set);
+    for (const RequirementId id : m->model.live_requirements()) names.insert(m->model.requirement(id).info.set);
     for (const LoadedText& t : m->requirements->texts)
         for (const ExpressionRule& r : t.rules) names.insert(r.info.set);
     return {names.begin(), names.end()};
@@ -126,9 +122,7 @@ mien_status mien_requirements_json(const mien_model* model, const char** out) {
         MIEN_REQUIRE(model && out, "null argument");
         nlohmann::json reqs = nlohmann::json::array();
         std::set<std::string> sources;
-        for (size_t i = 0; i < model->model.requirement_slots(); ++i) {
-            auto id = static_cast<RequirementId>(i);
-            if (!model->model.requirement_alive(id)) continue;
+        for (const RequirementId id : model->model.live_requirements()) {
             const Requirement& r = model->model.requirement(id);
             reqs.push_back({{"id", id},
                             {"name", r.info.name},

@@ -300,9 +300,7 @@ bool aligned(const Model& m, ChannelId a, ChannelId b, Interval range) {
 Plan make_plan(const Model& m, ChannelId channel) {
     Plan plan;
     std::vector<ChannelId> touched{channel};
-    for (size_t i = 0; i < m.requirement_slots(); ++i) {
-        const auto id = static_cast<RequirementId>(i);
-        if (!m.requirement_alive(id)) continue;
+    for (const RequirementId id : m.live_requirements()) {
         const Requirement& r = m.requirement(id);
         const Template& t = r.tmpl;
         if (!r.posed || t.tuples != TupleKind::Paired || !t.align || !m.auto_align() || !covers(t, channel)) continue;
@@ -312,9 +310,8 @@ Plan make_plan(const Model& m, ChannelId channel) {
         plan.partners.push_back({other, t.time_range});
         touched.push_back(other);
     }
-    for (size_t i = 0; i < m.requirement_slots(); ++i) {
-        const auto id = static_cast<RequirementId>(i);
-        if (!m.requirement_alive(id) || !m.requirement(id).posed) continue;
+    for (const RequirementId id : m.live_requirements()) {
+        if (!m.requirement(id).posed) continue;
         const Template& t = m.requirement(id).tmpl;
         if (t.tuples == TupleKind::Fixed) continue;  // fixed tuples do not follow insertions
         if (std::any_of(touched.begin(), touched.end(), [&](ChannelId c) { return covers(t, c); }))

@@ -68,8 +68,7 @@ void Model::roll_back_change() {
     var_constraints_.truncate(c.vars);
     constraints_.truncate(c.constraints);
     cores_.truncate(c.constraints);
-    truncate(requirements_, c.requirements);
-    truncate(requirement_alive_, c.requirements);
+    requirements_.truncate(c.requirements);
     alive_constraints_ = c.alive_constraints;
     auto_align_ = c.auto_align;
     expanding_ = c.expanding;
@@ -364,7 +363,7 @@ void Model::remove_cp(CpId id) {
         for (const RequirementId live : live_requirements_) {
             const auto i = static_cast<size_t>(live);
             const Requirement& r = requirements_[i];
-            if (!requirement_alive_[i] || !r.posed || r.tmpl.tuples != TupleKind::Paired || !r.tmpl.align) continue;
+            if (!requirements_.holds(i) || !r.posed || r.tmpl.tuples != TupleKind::Paired || !r.tmpl.align) continue;
             if (r.tuples.empty()) continue;
             for (const auto [pair, list] : r.tuples[0]) {
                 if (pair.first == id) partners.push_back(pair.second);
@@ -440,7 +439,7 @@ void Model::drop_dead_template_tuples(ChannelId c) {
     for (const RequirementId live : live_requirements_) {
         const auto i = static_cast<size_t>(live);
         const Template& t = requirements_[i].tmpl;
-        if (!requirement_alive_[i] || t.tuples == TupleKind::Fixed || !template_covers(t, c)) continue;
+        if (!requirements_.holds(i) || t.tuples == TupleKind::Fixed || !template_covers(t, c)) continue;
         const size_t slot = t.tuples == TupleKind::Paired ? 0 : static_cast<size_t>(c) + 1;
         if (requirements_[i].tuples.size() <= slot) continue;
         const TupleTable& table = requirements_[i].tuples[slot];
@@ -547,12 +546,13 @@ void Model::remove_constraint(ConstraintId id) {
 // ---- requirements ----------------------------------------------------------------------------
 
 bool Model::valid_requirement(RequirementId id) const {
-    return id >= 0 && static_cast<size_t>(id) < requirements_.size() && requirement_alive_[static_cast<size_t>(id)];
+    return id >= 0 && static_cast<size_t>(id) < requirements_.size() && requirements_.holds(static_cast<size_t>(id));
 }
 
 std::string Model::requirement_label(RequirementId id) const {
     if (id == kBuiltinOrdering) return "key order (built-in: keys of a channel stay in time order)";
     if (id < 0 || static_cast<size_t>(id) >= requirements_.size()) return "unknown requirement";
+    if (!requirements_.holds(static_cast<size_t>(id))) return fmt::format("requirement {} (removed)", id);
     const RequirementInfo& i = requirements_[static_cast<size_t>(id)].info;
     return fmt::format("{} ({}, set '{}')", i.name, to_string(i.source), i.set);
 }
@@ -588,7 +588,6 @@ RequirementId Model::add_requirement(RequirementInfo info, Template tmpl) {
     r.tmpl = std::move(tmpl);
     r.posed = true;
     requirements_.push_back(std::move(r));
-    requirement_alive_.push_back(true);
     RequirementId id = static_cast<RequirementId>(requirements_.size()) - 1;
     live_requirements_.push_back(id);
     if (changing()) on_undo([](Model& m) { m.live_requirements_.pop_back(); });
@@ -599,19 +598,12 @@ RequirementId Model::add_requirement(RequirementInfo info, Template tmpl) {
 void Model::remove_requirement(RequirementId id) {
     if (!valid_requirement(id)) fail(MIEN_ERROR_NOT_FOUND, fmt::format("no requirement with id {}", id));
     retract(id);
-    // The id stays taken (ids are never reused) but its template goes: a session that adds
-    // and removes thousands of local constraints keeps only their names.
-    Requirement& r = requirements_[static_cast<size_t>(id)];
-    if (logs_requirement(id)) {
-        auto old = std::make_shared<Template>(std::move(r.tmpl));
-        on_undo([id, old](Model& m) {
-            m.requirements_[static_cast<size_t>(id)].tmpl = std::move(*old);
-            m.requirement_alive_[static_cast<size_t>(id)] = true;
+    // The id stays taken (ids are never reused); the requirement itself goes.
+    std::shared_ptr<Requirement> removed = requirements_.release(static_cast<size_t>(id));
+    if (logs_requirement(id))
+        on_undo([id, removed](Model& m) {
+            m.requirements_.restore(static_cast<size_t>(id), std::make_unique<Requirement>(std::move(*removed)));
         });
-    }
-    r.tmpl = Template{};
-    std::vector<TupleTable>().swap(r.tuples);
-    requirement_alive_[static_cast<size_t>(id)] = false;
     const auto live = std::lower_bound(live_requirements_.begin(), live_requirements_.end(), id);
     const auto position = live - live_requirements_.begin();
     live_requirements_.erase(live);
@@ -683,7 +675,7 @@ void Model::expand(RequirementId id) {
 void Model::reexpand_templates_for(ChannelId c) {
     for (const RequirementId live : live_requirements_) {
         const auto i = static_cast<size_t>(live);
-        if (!requirement_alive_[i] || !requirements_[i].posed) continue;
+        if (!requirements_.holds(i) || !requirements_[i].posed) continue;
         const Template& t = requirements_[i].tmpl;
         if (t.tuples == TupleKind::Fixed) continue;  // fixed tuples do not follow insertions
         if (!template_covers(t, c)) continue;
@@ -883,7 +875,7 @@ void Model::reexpand_next_to(ChannelId c, CpId inserted, CpId removed, int32_t i
     const CpId key = inserted >= 0 ? inserted : removed;
     for (const RequirementId live : live_requirements_) {
         const auto i = static_cast<size_t>(live);
-        if (!requirement_alive_[i] || !requirements_[i].posed) continue;
+        if (!requirements_.holds(i) || !requirements_[i].posed) continue;
         const Template& t = requirements_[i].tmpl;
         if (t.tuples == TupleKind::Fixed || !template_covers(t, c)) continue;
         const auto id = static_cast<RequirementId>(i);

@@ -14,6 +14,7 @@
 #include "core/constraint_list.hpp"
 #include "core/interval.hpp"
 #include "core/requirement.hpp"
+#include "core/slot_table.hpp"
 #include "core/tuple_table.hpp"
 #include "core/undo_log.hpp"
 
@@ -131,9 +132,10 @@ public:
     void remove_requirement(RequirementId id);
     void set_posed(RequirementId id, bool posed);
     bool valid_requirement(RequirementId id) const;
+    // Only for a requirement not removed (requirement_alive).
     const Requirement& requirement(RequirementId id) const { return requirements_[static_cast<size_t>(id)]; }
     size_t requirement_slots() const { return requirements_.size(); }
-    bool requirement_alive(RequirementId id) const { return requirement_alive_[static_cast<size_t>(id)]; }
+    bool requirement_alive(RequirementId id) const { return requirements_.holds(static_cast<size_t>(id)); }
     // The ids of the requirements not removed, ascending (removed ids keep their slot).
     const std::vector<RequirementId>& live_requirements() const { return live_requirements_; }
     std::string requirement_label(RequirementId id) const;  // "name (source, set)"
@@ -249,8 +251,7 @@ private:
     size_t alive_constraints_ = 0;
     // Ordering constraints per channel: ordering_[c][j] links cps[j] and cps[j+1].
     std::vector<std::vector<ConstraintId>> ordering_;
-    std::vector<Requirement> requirements_;
-    std::vector<bool> requirement_alive_;
+    SlotTable<Requirement> requirements_;  // a removed one's slot holds nothing
     std::vector<RequirementId> live_requirements_;  // the alive ones, ascending
     bool auto_align_ = true;
     bool expanding_ = false;
