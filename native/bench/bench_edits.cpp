@@ -5,7 +5,7 @@
 // each, three frames apart, with a range on every key and a speed limit between neighbours.
 #include <benchmark/benchmark.h>
 
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <malloc.h>
 #include <map>
@@ -48,6 +48,13 @@ void expect_ok(mien_status s, benchmark::State* state, const char* what) {
 
 // Bytes malloc has handed out and not taken back: small blocks and the large ones it maps
 // separately (a model's big arrays), which uordblks alone leaves out.
+// CPU time of this thread in ms: on a shared machine wall time per thousand cycles swings 2x.
+double thread_cpu_ms() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+}
+
 size_t heap_in_use() {
     const auto info = mallinfo2();
     return info.uordblks + info.hblkhd;
@@ -159,7 +166,8 @@ void BM_WithdrawPose(benchmark::State& state) {
 }
 
 // 10,000 random cycles (insert, remove, a one-key change, a local constraint added and
-// removed, and every tenth cycle a one-channel set withdrawn and posed), on a fresh take: the time per cycle of the last thousand against the first, and
+// removed, and every tenth cycle a one-channel set withdrawn and posed), on a fresh take: the
+// CPU time of the last thousand against the first, and
 // the heap in use at the end against after the first thousand (the first edits fill the
 // per-thread pools of scratch buffers, a few MB sized to the model, which are then reused).
 void BM_ManyCycles(benchmark::State& state) {
@@ -172,7 +180,7 @@ void BM_ManyCycles(benchmark::State& state) {
         const size_t heap_start = heap_in_use();
         size_t heap_warm = 0;
         std::vector<double> thousand;
-        auto clock_start = std::chrono::steady_clock::now();
+        double clock_start = thread_cpu_ms();
         state.ResumeTiming();
         for (int cycle = 1; cycle <= 10000; ++cycle) {
             const int c = static_cast<int>(rng() % 52);
@@ -193,8 +201,8 @@ void BM_ManyCycles(benchmark::State& state) {
             }
             if (cycle == 1000) heap_warm = heap_in_use();
             if (cycle % 1000 == 0) {
-                const auto now = std::chrono::steady_clock::now();
-                thousand.push_back(std::chrono::duration<double, std::milli>(now - clock_start).count());
+                const double now = thread_cpu_ms();
+                thousand.push_back(now - clock_start);
                 clock_start = now;
             }
         }
