@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <fmt/format.h>
+#include <limits>
 #include <map>
 #include <random>
 #include <set>
@@ -197,7 +198,7 @@ mien_status random_call(mien_model* h, std::mt19937_64& rng, std::string& what, 
         case 2: policy.flags = pick(5) == 0 ? 0x100u : MIEN_BLOCK_LEFT_TO_RIGHT; break;
         default: break;
     }
-    switch (pick(13)) {
+    switch (pick(16)) {
         case 0: case 1: {
             const int c = pick(5);
             const double t = pick(8) == 0 ? 10.0 * pick(9) : pick(120) - 10.0;  // sometimes on a key
@@ -277,6 +278,40 @@ mien_status random_call(mien_model* h, std::mt19937_64& rng, std::string& what, 
             what = fmt::format("remove action {}", action);
             return mien_action_remove(h, action);
         }
+        case 12: {
+            // A drag: grab one or two keys, move them, commit.
+            std::vector<mien_cp_id> grabbed{some_cp()};
+            if (pick(3) == 0) grabbed.push_back(some_cp());
+            what = fmt::format("drag {} keys from {} flags {:x}", grabbed.size(), grabbed[0], policy.flags);
+            mien_edit* edit = nullptr;
+            const auto n = static_cast<int32_t>(grabbed.size());
+            mien_status st = mien_drag_begin(h, grabbed.data(), n, &policy, &edit);
+            if (st != MIEN_OK) return st;
+            std::vector<double> times(grabbed.size(), std::numeric_limits<double>::quiet_NaN()), values;
+            for (size_t i = 0; i < grabbed.size(); ++i) values.push_back(unit() * 1.1);
+            st = mien_drag_update(edit, times.data(), values.data(), n, pick(2) ? MIEN_DRAG_STOP_AT_BOUNDARY : 0, nullptr);
+            if (st != MIEN_OK) {
+                mien_edit_cancel(edit);
+                return st;
+            }
+            return mien_edit_commit(edit);
+        }
+        case 13: {
+            // A whole-take solution, some of it kept; sometimes with flags a solution refuses.
+            const uint32_t keep = pick(4) == 0 ? MIEN_BLOCK_LOCAL : pick(2) ? MIEN_BLOCK_KEEP_TIMING : 0;
+            const mien_cp_id kept = some_cp();
+            what = fmt::format("solve keeping {:x} and {}", keep, kept);
+            mien_edit* edit = nullptr;
+            const mien_status st = mien_solve_keeping(h, pick(3), rng(), keep, 0.0, &kept, 1, &edit);
+            if (st != MIEN_OK) return st;
+            return mien_edit_commit(edit);
+        }
+        case 14: {
+            const char* source = pick(4) == 0 ? "no-such-source" : pick(2) ? "physical" : "storyboard";
+            const int posed = pick(2);
+            what = fmt::format("source {} {}", source, posed);
+            return mien_source_posed(h, source, posed);
+        }
         default: {
             if (pick(2)) {
                 what = "restore a broken state";
@@ -323,7 +358,7 @@ TEST(Rollback, AFailedCallLeavesTheWholeModelAsItWas) {
         }
     }
     // The sequences must reach the failures they are about, of each kind.
-    for (const char* kind : {"insert", "remove", "change", "local", "load", "set", "blink"}) {
+    for (const char* kind : {"insert", "remove", "change", "local", "load", "set", "blink", "drag", "solve"}) {
         EXPECT_GT(counts.ok[kind], 0) << kind;
         EXPECT_GT(counts.failed[kind], 0) << kind;
     }
