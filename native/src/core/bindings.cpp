@@ -20,7 +20,7 @@ std::vector<RequirementId> requirements_binding(const Model& model, std::span<co
                 if (which == Binding::Violated) {
                     double x[4];
                     for (int i = 0; i < k.arity; ++i) x[i] = model.var(k.vars[i]).exact;
-                    if (k.satisfied(x)) continue;
+                    if (k.satisfied(x, kBrokenTolerance)) continue;
                 }
                 out.push_back(k.requirement);
             }

@@ -17,6 +17,9 @@ using RequirementId = int64_t;
 
 inline constexpr ConstraintId kNoConstraint = UINT32_MAX;
 inline constexpr RequirementId kBuiltinOrdering = -1;  // the implicit ordering of a channel's CPs
+// A constraint counts as broken by an animation beyond this (Constraint::satisfied's tolerance):
+// keys come back from Blender as float32, so a key put exactly on a bound reads 1e-8 past it.
+inline constexpr double kBrokenTolerance = 1e-6;
 
 enum class ConstraintKind : uint8_t {
     Range,        // x0 in I                                   (Ia, Ib)

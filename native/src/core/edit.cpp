@@ -118,7 +118,7 @@ void Edit::leave_out_violated() {
                 over_set = over_set || is_set(k.vars[i]);
                 x[i] = model_.var(k.vars[i]).exact;
             }
-            if (!over_set && !k.satisfied(x)) left_out_.insert(c);
+            if (!over_set && !k.satisfied(x, kBrokenTolerance)) left_out_.insert(c);
         }
     if (!left_out_.empty()) propagator_.set_filter([this](ConstraintId c) { return left_out_.count(c) == 0; });
 }

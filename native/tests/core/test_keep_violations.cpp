@@ -103,6 +103,21 @@ TEST(KeepViolations, AGrabThatAnOldViolationWouldRefuseSucceedsWithIt) {
     EXPECT_TRUE(edit.grab_ok()) << edit.conflict().message;
 }
 
+TEST(KeepViolations, AKeyOnABoundAsBlenderStoresItIsNoViolation) {
+    // 0.3 comes back from Blender's float32 as 0.30000001: a step of 0.3 to the held key at 20
+    // then reads 1e-8 too long, and must still bind the drag
+    Model m;
+    ChannelId jaw = m.add_channel("jawOpen", 0, 1, 0);
+    const double stored = static_cast<double>(0.3f);
+    auto cps = m.set_cps(jaw, std::vector<double>{0, 10, 20}, std::vector<double>{0.0, stored, 0.0});
+    testing::each_channel(m, "jaw step", TupleKind::Consecutive, {jaw}, ConstraintKind::Difference, {V(1), V(0)},
+                          {-0.3, 0.3});
+    Edit edit(m, {cps[0]}, {MIEN_BLOCK_LOCAL | MIEN_BLOCK_KEEP_TIMING | MIEN_BLOCK_KEEP_VIOLATIONS, 12});
+    ASSERT_TRUE(edit.grab_ok()) << edit.conflict().message;
+    EXPECT_LE(edit.bands()[0].value.hi, 0.6 + 1e-4);  // 20 held at 0 keeps 10 <= 0.3, so 0 <= 0.6
+    EXPECT_TRUE(requirements_binding(m, cps, Binding::Violated).empty());
+}
+
 TEST(Bindings, UnknownCpsAreRefused) {
     CapturedPeak c;
     const CpId bad[] = {c.m.cp_id_limit() + 5};
