@@ -23,6 +23,13 @@ namespace {
 
 using namespace mien;
 
+// A failed commit keeps its edit (mien.h): the caller cancels it.
+mien_status commit_or_cancel(mien_edit* edit) {
+    const mien_status status = mien_edit_commit(edit);
+    if (status != MIEN_OK) mien_edit_cancel(edit);
+    return status;
+}
+
 const char* kChannels[] = {"jawOpen", "eyeBlinkLeft", "eyeBlinkRight", "mouthSmileLeft", "mouthSmileRight"};
 
 const char* kFace = R"(set = "face"
@@ -294,7 +301,7 @@ mien_status random_call(mien_model* h, std::mt19937_64& rng, std::string& what, 
                 mien_edit_cancel(edit);
                 return st;
             }
-            return mien_edit_commit(edit);
+            return commit_or_cancel(edit);
         }
         case 13: {
             // A whole-take solution, some of it kept; sometimes with flags a solution refuses.
@@ -304,7 +311,7 @@ mien_status random_call(mien_model* h, std::mt19937_64& rng, std::string& what, 
             mien_edit* edit = nullptr;
             const mien_status st = mien_solve_keeping(h, pick(3), rng(), keep, 0.0, &kept, 1, &edit);
             if (st != MIEN_OK) return st;
-            return mien_edit_commit(edit);
+            return commit_or_cancel(edit);
         }
         case 14: {
             const char* source = pick(4) == 0 ? "no-such-source" : pick(2) ? "physical" : "storyboard";
