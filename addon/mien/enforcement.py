@@ -370,7 +370,7 @@ def _explain(s, p):
         return p.explained  # the same grabbed keys: the same requirements stand in the way
     names = []
     try:
-        by_id = {r.get("id"): r.get("name", "") for r in s.model.requirements().get("requirements", [])}
+        by_id = notices.requirement_names(s.model)
         names = [by_id.get(i, "") for i in s.model.cp_requirements(p.grabbed)]
         grabbed_at = {(s.channels[s.cp_channel[cp]].name, p.start[cp][0]) for cp in p.grabbed}
         for loc in json.loads(s.model.state_json()).get("locals", []):

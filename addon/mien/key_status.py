@@ -60,7 +60,7 @@ def marker_sizes(key_times, frames_per_pixel):
     if gap is not None and frames_per_pixel > 0:
         # one pixel between neighbouring markers
         ring = max(RING_MIN, min(RING_MAX, gap / frames_per_pixel - 1.0))
-    return ring, max(1.0, ring - FILL_INSET) if ring > FILL_INSET + 1.0 else ring
+    return ring, ring - FILL_INSET if ring > FILL_INSET + 1.0 else ring
 
 
 def moved(before, after, time_tol=1e-6, value_tol=1e-6):

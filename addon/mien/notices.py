@@ -9,9 +9,13 @@ import bisect
 from . import engine, keydiff
 
 
-def _names(s, ids, at_most=3):
-    by_id = {r.get("id"): r.get("name", "") for r in s.model.requirements().get("requirements", [])}
-    names = [by_id.get(i) or "requirement %d" % i for i in ids]
+def requirement_names(model):
+    """{requirement id: name} of the model's requirements, from one read of them."""
+    return {r.get("id"): r.get("name", "") for r in model.requirements().get("requirements", [])}
+
+
+def _joined(names, ids, at_most=3):
+    names = [names.get(i) or "requirement %d" % i for i in ids]
     return ", ".join(names[:at_most]) + (" and %d more" % (len(names) - at_most)
                                          if len(names) > at_most else "")
 
@@ -38,17 +42,20 @@ def repair_notice(s, p):
     extra = keydiff.beyond_neighbours(p.result, p.grab_set, s.cp_channel,
                                       lambda i: (s.channels[i].good.ids, s.channels[i].good.index))
     parts = []
+    names = {}
     if extra:
         cps = [cp for i in sorted(extra) for cp in extra[i]]
         broken_before = s.model.cp_requirements(cps, violated=True)
         why = broken_before or s.model.cp_requirements(cps)
+        names = requirement_names(s.model) if why else names
         where = ", ".join("%d key%s in %s" % (len(extra[i]), "" if len(extra[i]) == 1 else "s",
                                               s.channels[i].name) for i in sorted(extra))
-        parts.append("also moved %s%s%s" % (where, " to meet " + _names(s, why) if why else "",
+        parts.append("also moved %s%s%s" % (where, " to meet " + _joined(names, why) if why else "",
                                           " (broken there before this edit)" if broken_before else ""))
     flags, window = s.policy()
     if flags & engine.BLOCK_KEEP_VIOLATIONS:
         kept = s.model.cp_requirements(_window_keys(s, p, window), violated=True)
         if kept:
-            parts.append("left %s broken as before (Keep Violations; Check lists where)" % _names(s, kept))
+            names = names or requirement_names(s.model)
+            parts.append("left %s broken as before (Keep Violations; Check lists where)" % _joined(names, kept))
     return ("Mien " + "; ".join(parts)) if parts else ""

@@ -38,20 +38,24 @@ def _library_box(layout, context):
     return False
 
 
+def _fits_sidebar(context, margin, minimum):
+    """fits(text): whether text in the UI font fits the region as it is now, less `margin`
+    pixels (at scale 1), but at least `minimum` pixels."""
+    import blf
+    scale = context.preferences.system.ui_scale
+    region = context.region
+    room = max(minimum, (region.width if region else 320) - margin * scale)
+    blf.size(0, context.preferences.ui_styles[0].widget.points * scale)
+    return lambda text: blf.dimensions(0, text)[0] <= room
+
+
 def _wrap(context, text, indent=0):
     """text cut into lines that fit the sidebar as it is now: a label longer than its row is
     clipped in the middle ("Mien's engi... not loaded"), so lines are measured in pixels with
     the UI font and long words (paths) are broken after a "/" or, failing that, anywhere.
     indent: pixels the lines sit further in (a box)."""
-    import blf
-    scale = context.preferences.system.ui_scale
-    region = context.region
     # the row is the region less the tab strip and the panel's margins (about 60 px at scale 1)
-    room = max(80.0, (region.width if region else 320) - (60 + indent) * scale)
-    blf.size(0, context.preferences.ui_styles[0].widget.points * scale)
-
-    def fits(s):
-        return blf.dimensions(0, s)[0] <= room
+    fits = _fits_sidebar(context, 60 + indent, minimum=80.0)
 
     pieces = []
     for word in text.split():
@@ -81,23 +85,19 @@ def _violation_row(context, requirement, channels, frames, indent=0):
     fit; else channels and frames (rows of one requirement differ in those; the box under the
     list names it), the channels cut in their middle if need be. Blender would clip a label in
     its middle itself, which can cut away the frames."""
-    import blf
-    scale = context.preferences.system.ui_scale
-    region = context.region
-    room = max(60.0, (region.width if region else 320) - indent * scale)
-    blf.size(0, context.preferences.ui_styles[0].widget.points * scale)
-
-    def fits(text):
-        return blf.dimensions(0, text)[0] <= room
-
+    fits = _fits_sidebar(context, indent, minimum=60.0)
     tail = " f %s" % frames
     for text in ("%s %s%s" % (requirement, channels, tail), channels + tail):
         if fits(text):
             return text
+
+    def cut(keep):
+        return channels[:(keep + 1) // 2] + "..." + channels[len(channels) - keep // 2:] + tail
+
     keep = len(channels)
-    while keep > 2 and not fits(channels[:(keep + 1) // 2] + "..." + channels[len(channels) - keep // 2:] + tail):
+    while keep > 2 and not fits(cut(keep)):
         keep -= 1
-    return channels[:(keep + 1) // 2] + "..." + channels[len(channels) - keep // 2:] + tail
+    return cut(keep)
 
 
 def _wrapped_label(layout, context, text, indent=0, icon='NONE'):

@@ -41,6 +41,19 @@ name = "key gap"
 scope = "general"
 constraint = "t1 - t0 >= 4f"
 '''
+# A jaw limit that captures break, with a speed limit that ties the keys together.
+REQ_JAW_LIMIT_SPEED = FACE_SET + '''[[requirement]]
+name = "jaw limit"
+scope = "channel"
+channel = "JawOpen"
+constraint = "v in [0, 0.7]"
+
+[[requirement]]
+name = "jaw speed"
+scope = "channel"
+channel = "JawOpen"
+constraint = "(v1 - v0) / (t1 - t0) in [-0.8, 0.8]"
+'''
 REQ_JAW_STEP = FACE_SET + JAW_STEP
 REQ_KEY_GAP = FACE_SET + KEY_GAP
 

@@ -6,21 +6,8 @@ import os
 import bpy
 import pytest
 
-from conftest import FACE_SET, deselect_all, fcurve, keys, make_face, move_key, select, update
+from conftest import REQ_JAW_LIMIT_SPEED, deselect_all, fcurve, keys, make_face, move_key, select, update
 from mien import key_status, overlay, sessions
-
-JAW_LIMIT = FACE_SET + '''[[requirement]]
-name = "jaw limit"
-scope = "channel"
-channel = "JawOpen"
-constraint = "v in [0, 0.7]"
-
-[[requirement]]
-name = "jaw speed"
-scope = "channel"
-channel = "JawOpen"
-constraint = "(v1 - v0) / (t1 - t0) in [-0.8, 0.8]"
-'''
 
 
 def captured_jaw():
@@ -33,7 +20,7 @@ def drag_key_next_to_peak(obj, s, keep_violations, keep_timing=False):
     props = bpy.context.scene.mien
     props.keep_violations = keep_violations
     props.block_keep_timing = keep_timing
-    s.model.requirements_load_string(JAW_LIMIT, "limits.toml")
+    s.model.requirements_load_string(REQ_JAW_LIMIT_SPEED, "limits.toml")
     s.model_changed()
     deselect_all(obj)
     select(obj, "JawOpen", {8})  # frame 9, four frames before the peak
@@ -115,7 +102,7 @@ def test_requirements_loaded_before_enforcement_are_enforced_when_it_is_switched
     obj = make_face({"JawOpen": [(1, 0.1), (10, 0.5), (20, 0.1)]})
     path = os.path.join(str(tmp_path), "limits.toml")
     with open(path, "w") as f:
-        f.write(JAW_LIMIT)
+        f.write(REQ_JAW_LIMIT_SPEED)
     props = bpy.context.scene.mien
     assert not props.enabled
     before = keys(obj, "JawOpen")

@@ -21,20 +21,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common
 from common import ev, key_to_window, keys, screenshot
 
-from conftest import FACE_SET  # tests/blender/conftest.py
+from conftest import REQ_JAW_LIMIT_SPEED  # tests/blender/conftest.py
 
-REQ = FACE_SET + '''[[requirement]]
-name = "jaw limit"
-scope = "channel"
-channel = "JawOpen"
-constraint = "v in [0, 0.7]"
-
-[[requirement]]
-name = "jaw speed"
-scope = "channel"
-channel = "JawOpen"
-constraint = "(v1 - v0) / (t1 - t0) in [-0.8, 0.8]"
-'''
 PEAK = range(13, 32)
 CURVES = {"JawOpen": [(f, 0.9 if f in PEAK else 0.3) for f in range(1, 42)],
           "Smile": [(1, 0.1), (20, 0.3), (41, 0.1)]}
@@ -90,7 +78,7 @@ def drag(res, win, area, what):
 
 
 def scenario(res):
-    common.enforced_face(REQ, CURVES)
+    common.enforced_face(REQ_JAW_LIMIT_SPEED, CURVES)
     win, area = common.graph_area()
     _counted_area[0] = area.as_pointer()
     handle = bpy.types.SpaceGraphEditor.draw_handler_add(_count_redraw, (), 'WINDOW', 'POST_PIXEL')

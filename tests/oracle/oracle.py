@@ -200,9 +200,10 @@ def policy_flags(engine, name, rng):
     return base, 24.0
 
 
-def _attempt(engine, edit, t, v, flags):
+def _attempt(engine, edit, times, values, flags=0):
+    """(accepted, reached, changes, conflict) of one drag update."""
     try:
-        reached = edit.update([t], [v], flags)
+        reached = edit.update(times, values, flags)
         return True, reached, edit.changes(), None
     except engine.ConflictError as e:
         return False, 0.0, {}, e.conflict
@@ -221,7 +222,7 @@ def one_drag(engine, m, rng, policy, counts, examples):
         return
     edit = m.model.drag_begin([cp], flags, window)
     try:
-        _tmin, _tmax, vmin, vmax = edit.feasible()[0]
+        tmin, tmax, vmin, vmax = edit.feasible()[0]
         # the band: sound (holds the exact one) and tight (no wider than a grid step)
         # an exact end between grid points that a ratio binds may only be met a few steps in:
         # the engine is sound on the grid, the LP is continuous
@@ -236,13 +237,13 @@ def one_drag(engine, m, rng, policy, counts, examples):
         # the grabbed key's own time is free (only the others' are kept): where a speed binds
         # it, the value band is wider than the fixed-time LP's, rightly
         speed_on_grabbed = any(g in coef for req in m.speeds for coef, _b in req.rows)
-        if (vmin < lo - TOL or vmax > hi + TOL) and (_tmin == _tmax or not speed_on_grabbed):
+        if (vmin < lo - TOL or vmax > hi + TOL) and (tmin == tmax or not speed_on_grabbed):
             counts["band_wider"] += 1
             examples["band_wider"].append((policy, lo, hi, vmin, vmax))
         # dead ends: inside the exact band, on the grid, two steps in from its ends
         if hi - lo > 4 * GRID:
             target = round(rng.uniform(lo + 2 * GRID, hi - 2 * GRID), 4)
-            ok, _r, changes, conflict = _attempt(engine, edit, t, target, 0)
+            ok, _r, changes, conflict = _attempt(engine, edit, [t], [target])
             counts["inside"] += 1
             if ok and abs(changes.get(cp, (t, v0))[1] - target) > TOL:
                 counts["inside_clamped"] += 1  # accepted short of a reachable target
@@ -257,7 +258,7 @@ def one_drag(engine, m, rng, policy, counts, examples):
         # the band's edge (the engine's own)
         for edge in (vmin, vmax):
             e = min(max(edge, lo), hi)  # an unsound band is counted above, not twice
-            ok, *_rest = _attempt(engine, edit, t, e, 0)
+            ok, *_rest = _attempt(engine, edit, [t], [e])
             counts["edge"] += 1
             if not ok:
                 counts["edge_refused"] += 1
@@ -265,7 +266,7 @@ def one_drag(engine, m, rng, policy, counts, examples):
         for beyond, edge in ((min(1.0, hi + 0.2), hi), (max(0.0, lo - 0.2), lo)):
             if abs(beyond - edge) < 2 * GRID:
                 continue
-            ok, _r, changes, _c = _attempt(engine, edit, t, beyond, E.DRAG_STOP_AT_BOUNDARY)
+            ok, _r, changes, _c = _attempt(engine, edit, [t], [beyond], E.DRAG_STOP_AT_BOUNDARY)
             counts["past"] += 1
             got = changes.get(cp, (t, v0))[1] if ok else v0
             short = abs(got - edge)
@@ -307,8 +308,8 @@ def two_key_drag(engine, m, rng, policy, counts, examples):
     cps = [m.keys[a][0], m.keys[b][0]]
     edit = m.model.drag_begin(cps, flags, window)
     try:
-        ok, _r, changes, conflict = _attempt2(engine, edit, [m.keys[a][2], m.keys[b][2]],
-                                              [targets[a], targets[b]])
+        ok, _r, changes, conflict = _attempt(engine, edit, [m.keys[a][2], m.keys[b][2]],
+                                             [targets[a], targets[b]])
     finally:
         edit.cancel()
     if ok:
@@ -338,14 +339,6 @@ def two_key_drag(engine, m, rng, policy, counts, examples):
     elif any(m.lp(a, free, also=targets, without=others + [r]) is None for r in ids):
         counts["conflict_not_minimal"] += 1
         examples["conflict_not_minimal"].append((policy, [m.requirements[i].name for i in ids]))
-
-
-def _attempt2(engine, edit, times, values):
-    try:
-        reached = edit.update(times, values, 0)
-        return True, reached, edit.changes(), None
-    except engine.ConflictError as e:
-        return False, 0.0, {}, e.conflict
 
 
 def run(engine, drags, seed=1, kinds=("range", "difference", "speed", "ratio")):
