@@ -12,6 +12,7 @@ mien_compat.py), so Check and mien-check read the same curves the same way.
 """
 
 import array
+import ctypes
 
 
 if __package__:
@@ -161,9 +162,43 @@ def select_keys(fc, sel):
     kp.foreach_set("select_right_handle", sel)
 
 
+class _BezTripleHead(ctypes.Structure):
+    """The first member of Blender's BezTriple (DNA_curve_types.h): left handle, key and right
+    handle, three floats each; unchanged since 2.5."""
+    _fields_ = [("vec", (ctypes.c_float * 3) * 3)]
+
+
+# None until a keyframe's memory has been compared with what RNA reads of it; then whether
+# keys may be written in place
+_in_place = [None]
+
+
+def _layout_matches(key):
+    """Whether the key's memory holds what RNA says of it (None: cannot tell, all equal)."""
+    head = _BezTripleHead.from_address(key.as_pointer())
+    rna = (tuple(key.handle_left), tuple(key.co), tuple(key.handle_right))
+    if rna[0] == rna[1] == rna[2]:
+        return None
+    raw = tuple((head.vec[i][0], head.vec[i][1]) for i in range(3))
+    return raw == tuple((float(x), float(y)) for x, y in rna)
+
+
 def write_key(kp, j, co, hl, hr):
-    """Key j from the same flat arrays, alone: a drag's few keys cost the same on any take."""
+    """Key j from the same flat arrays, alone: a drag's few keys cost the same on any take.
+
+    Written in place, as Blender's own transform does, rather than through RNA: an RNA write
+    queues an animation notifier after the depsgraph update the drag is handled in, which
+    redraws the editor a second time per mouse move, and foreach_set would rewrite the whole
+    curve. The in-place write is used only once the memory layout was seen to match RNA's
+    values; otherwise RNA writes are used."""
     key = kp[j]
+    if _in_place[0] is None:
+        _in_place[0] = _layout_matches(key)
+    if _in_place[0]:
+        head = _BezTripleHead.from_address(key.as_pointer())
+        for i, xy in enumerate((hl, co, hr)):
+            head.vec[i][0], head.vec[i][1] = xy[2 * j], xy[2 * j + 1]
+        return
     key.co = (co[2 * j], co[2 * j + 1])
     key.handle_left = (hl[2 * j], hl[2 * j + 1])
     key.handle_right = (hr[2 * j], hr[2 * j + 1])

@@ -145,6 +145,42 @@ def type_number(win, x, y, text, shot=None):
     yield 0.5
 
 
+class RedrawCounter:
+    """Counts the redraws of one area's main region (a draw handler runs in every area of its
+    space type, so the area is told apart by its pointer)."""
+
+    def __init__(self, space_type, area):
+        self.count = 0
+        self._area = area.as_pointer()
+        self._space_type = space_type
+        self._handle = space_type.draw_handler_add(self._counted, (), 'WINDOW', 'POST_PIXEL')
+
+    def _counted(self):
+        area = bpy.context.area
+        if area is not None and area.as_pointer() == self._area:
+            self.count += 1
+
+    def remove(self):
+        self._space_type.draw_handler_remove(self._handle, 'WINDOW')
+
+
+def redraws_of_move(counter, win, x, y, settle=0.8, at_most=5.0):
+    """Sends one mouse move and returns the redraws it caused: counted until the first redraw
+    came and then `settle` seconds passed with no more (a second redraw that a handler or timer
+    asks for comes within that), so a busy machine delays the count but does not change it."""
+    counter.count = 0
+    ev(win, 'MOUSEMOVE', 'NOTHING', x, y)
+    start = time.monotonic()
+    while counter.count == 0 and time.monotonic() - start < at_most:
+        yield 0.02
+    seen, quiet_since = counter.count, time.monotonic()
+    while time.monotonic() - quiet_since < settle:
+        yield 0.05
+        if counter.count != seen:
+            seen, quiet_since = counter.count, time.monotonic()
+    return counter.count
+
+
 def screenshot(win, name):
     os.makedirs(SHOTS, exist_ok=True)
     path = os.path.join(SHOTS, name)

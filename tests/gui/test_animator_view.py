@@ -3,7 +3,7 @@
 
 A jaw keyed on every frame with a peak above its limit, a speed limit and the limit posed.
 1. Keep Violations on (the default): during the drag the grabbed key is drawn in the set
-   colour; the redraws per mouse move are counted; after the confirm the peak is as it was,
+   colour and the Graph Editor redraws once per mouse move; after the confirm the peak is as it was,
    the legend of the colours is in the Mien tab, and the status bar says the limit was left
    broken as before.
 2. Ctrl+Z, Keep Violations off, the same drag: the keys of the peak that the repair pulls down
@@ -27,17 +27,6 @@ PEAK = range(13, 32)
 CURVES = {"JawOpen": [(f, 0.9 if f in PEAK else 0.3) for f in range(1, 42)],
           "Smile": [(1, 0.1), (20, 0.3), (41, 0.1)]}
 
-_redraws = [0]
-_counted_area = [None]
-
-
-def _count_redraw():
-    """Redraws of the Graph Editor under test (a handler runs in every Graph Editor)."""
-    area = bpy.context.area
-    if area is not None and area.as_pointer() == _counted_area[0]:
-        _redraws[0] += 1
-
-
 def O():
     return bpy.data.objects["Face"]
 
@@ -50,7 +39,7 @@ def status_bar_text(win, shot):
     return common.words_text(common.ocr_words(px, 0, 0, win.width, height))
 
 
-def drag(res, win, area, what):
+def drag(res, win, area, counter, what):
     """G on the key at frame 9, ten mouse moves up by a little; returns (redraws per move,
     screenshot in the middle)."""
     x, y = key_to_window(area, 9, 0.3)
@@ -65,11 +54,8 @@ def drag(res, win, area, what):
     _, y_to = key_to_window(area, 9, 0.36)
     counts = []
     for i in range(1, 11):
-        yield 0.25  # the redraws of the move before are done
-        _redraws[0] = 0
-        ev(win, 'MOUSEMOVE', 'NOTHING', x, y + (y_to - y) * i / 10)
-        yield 0.25
-        counts.append(_redraws[0])
+        n = yield from common.redraws_of_move(counter, win, x, y + (y_to - y) * i / 10)
+        counts.append(n)
     shot = screenshot(win, "animator_%s_drag.png" % what)
     ev(win, 'LEFTMOUSE', 'PRESS', x, y_to)
     ev(win, 'LEFTMOUSE', 'RELEASE', x, y_to)
@@ -80,8 +66,7 @@ def drag(res, win, area, what):
 def scenario(res):
     common.enforced_face(REQ_JAW_LIMIT_SPEED, CURVES)
     win, area = common.graph_area()
-    _counted_area[0] = area.as_pointer()
-    handle = bpy.types.SpaceGraphEditor.draw_handler_add(_count_redraw, (), 'WINDOW', 'POST_PIXEL')
+    counter = common.RedrawCounter(bpy.types.SpaceGraphEditor, area)
     yield 1.0
     common.view_all(win, area)
     bpy.ops.ed.undo_push(message="scene ready")
@@ -91,13 +76,14 @@ def scenario(res):
 
     # ---- 1. Keep Violations on
     res.check(bpy.context.scene.mien.keep_violations, "Keep Violations is on by default")
-    counts, shot = yield from drag(res, win, area, "keep")
-    # measured, not asserted: with every part of the add-on registered the Graph Editor redraws
-    # twice per mouse move (one redraw with the overlay and notices alone); the second
-    # redraw's cause is open (docs/notes/addon.md)
-    res.check(len(counts) == 10 and all(c >= 1 for c in counts),
-              "the Graph Editor redraws on every mouse move (%s redraws per move)" % counts)
-    print("redraws per mouse move:", counts, flush=True)
+    counts, shot = yield from drag(res, win, area, counter, "keep")
+    res.check(counts == [1] * 10, "the Graph Editor redraws once per mouse move (%s)" % counts)
+    # the status bar first: its message is cleared after a while
+    done = screenshot(win, "animator_keep_done.png")
+    text = status_bar_text(win, done)
+    print("status bar:", text, flush=True)
+    res.check("broken as before" in text and "limit" in text,
+              "the status bar says the limit was left broken as before (%r)" % text)
     px = common.load_png(shot)
     col = key_status.DEFAULT_COLORS
     n = common.color_near(px, *key_to_window(area, 9, 0.36), col[key_status.SET][:3], radius=4)
@@ -126,11 +112,6 @@ def scenario(res):
         n = int((numpy.abs(panel - rgb).max(axis=2) <= 0.1).sum())
         res.check(n >= 100, "the legend's %s swatch is drawn in that colour (%d pixels)"
                   % (key_status.NAMES[st], n))
-    shot = screenshot(win, "animator_keep_done.png")
-    text = status_bar_text(win, shot)
-    print("status bar:", text, flush=True)
-    res.check("broken as before" in text and "limit" in text,
-              "the status bar says the limit was left broken as before (%r)" % text)
 
     # ---- 2. Keep Violations off: the repair pulls the peak down and says so
     common.undo(win, *key_to_window(area, 9, 0.3))
@@ -138,7 +119,9 @@ def scenario(res):
     res.check(common.all_keys(O()) == before, "one Ctrl+Z restores the take exactly")
     bpy.context.scene.mien.keep_violations = False
     yield 0.3
-    counts, shot = yield from drag(res, win, area, "enforce")
+    counts, shot = yield from drag(res, win, area, counter, "enforce")
+    res.check(counts == [1] * 10, "the Graph Editor redraws once per mouse move while the repair "
+              "moves other keys (%s)" % counts)
     px = common.load_png(shot)
     n_rep = common.color_near(px, *key_to_window(area, 21, 0.7), col[key_status.REPAIRED][:3], radius=4)
     n_blk = common.color_near(px, *key_to_window(area, 38, 0.3), col[key_status.BLOCKING][:3], radius=4)
@@ -154,7 +137,7 @@ def scenario(res):
     print("status bar:", text, flush=True)
     res.check("also moved 19 keys" in text and "JawOpen" in text,
               "the status bar says the repair also moved 19 keys in JawOpen (%r)" % text)
-    bpy.types.SpaceGraphEditor.draw_handler_remove(handle, 'WINDOW')
+    counter.remove()
 
 
 common.run(scenario)

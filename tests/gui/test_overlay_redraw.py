@@ -9,7 +9,7 @@ makes it the active channel and selects the key (feasible bands, statuses, block
 both overlays are switched on. Then the view is panned and zoomed and a key is dragged, so the
 insertion region is asked again for new frames and a new model version; each redraw's time in
 Mien's draw handler is recorded: the median wall time and the CPU time of every redraw but the
-slowest must stay under 16 ms.
+slowest must stay under 16 ms, and each mouse move of the drag redraws the Graph Editor once.
 """
 import os
 import statistics
@@ -116,14 +116,18 @@ def scenario(res):
             yield 0.1
         # a drag: the model's version changes, so the insertion region is asked again
         version = s.version
+        moved = []
         x, y = key_to_window(area, 1000.0, target.co[1])
         ev(win, 'MOUSEMOVE', 'NOTHING', x, y)
         ev(win, 'G', 'PRESS', x, y, unicode='g')
         ev(win, 'G', 'RELEASE', x, y)
         yield 0.2
-        for i in range(1, 6):
-            ev(win, 'MOUSEMOVE', 'NOTHING', x, y + 6 * i)
-            yield 0.1
+        counter = common.RedrawCounter(bpy.types.SpaceGraphEditor, area)
+        try:
+            for i in range(1, 6):
+                moved.append((yield from common.redraws_of_move(counter, win, x, y + 6 * i)))
+        finally:
+            counter.remove()
         ev(win, 'LEFTMOUSE', 'PRESS', x, y + 30)
         ev(win, 'LEFTMOUSE', 'RELEASE', x, y + 30)
         yield 1.0
@@ -140,6 +144,8 @@ def scenario(res):
     res.check(max(region_sizes or [0]) > 0, "the insertion region had frames to show (at most %d)"
               % max(region_sizes or [0]))
     res.check(common.sessions.get_session().version > version, "the drag changed the model")
+    res.check(moved == [1] * 5, "the Graph Editor redraws once per mouse move of the drag (%s)"
+              % moved)
     ms, cpu = sorted(draw_ms), sorted(cpu_ms)
     print("Mien's draw handler per redraw: median %.2f ms, slowest %s ms; CPU median %.2f ms, "
           "slowest %s ms (load %s)" % (
