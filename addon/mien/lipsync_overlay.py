@@ -7,15 +7,13 @@ import blf
 import gpu
 from gpu_extras.batch import batch_for_shader
 
-from . import compat, engine, lipsync, sessions
+from . import compat, engine, lipsync, overlay, sessions
 
 BAND_HEIGHT = 18  # pixels
 BAND_BOTTOM = 28  # pixels above the region's bottom: clear of the horizontal scroll bar
 KEPT_COLORS = ((0.30, 0.55, 0.95, 0.35), (0.20, 0.45, 0.85, 0.35))  # alternating
 DROPPED_COLOR = (0.5, 0.5, 0.5, 0.18)
 LABEL_COLOR = (1.0, 1.0, 1.0, 0.9)
-
-_handle = None
 
 
 def cue_bands(items, to_x):
@@ -66,14 +64,6 @@ def draw_callback():
         gpu.state.blend_set('NONE')
 
 
-def register():
-    global _handle
-    if _handle is None and not bpy.app.background:
-        _handle = bpy.types.SpaceGraphEditor.draw_handler_add(draw_callback, (), 'WINDOW', 'POST_PIXEL')
-
-
-def unregister():
-    global _handle
-    if _handle is not None:
-        bpy.types.SpaceGraphEditor.draw_handler_remove(_handle, 'WINDOW')
-        _handle = None
+_drawing = overlay.GraphEditorDrawing(draw_callback, 'POST_PIXEL')
+register = _drawing.register
+unregister = _drawing.unregister

@@ -26,7 +26,6 @@ MAX_REGION_FRAMES = 1200  # frames asked for at once; a wider view draws no inse
 REGION_BLOCK = 64  # frames: the asked range is padded and snapped to these, so small pans reuse it
 MAX_BLOCKING_POINTS = 4000  # keys drawn as blocking per redraw (visible part of grabbed channels)
 
-_handle = None
 _cache = {"sel": None, "bands": None, "statuses": None, "bands_seconds": 0.0,
           "region_key": None, "region_model": None, "region_span": None, "region": None,
           "region_status": "", "region_note": ""}
@@ -342,14 +341,26 @@ def draw_callback():
         gpu.state.blend_set('NONE')
 
 
-def register():
-    global _handle
-    if _handle is None and not bpy.app.background:
-        _handle = bpy.types.SpaceGraphEditor.draw_handler_add(draw_callback, (), 'WINDOW', 'POST_VIEW')
+class GraphEditorDrawing:
+    """One draw callback in the Graph Editor's main region, added once and never in background
+    mode (no window draws there)."""
+
+    def __init__(self, callback, stage):
+        self._callback = callback
+        self._stage = stage  # 'POST_VIEW': (frame, value) coordinates; 'POST_PIXEL': pixels
+        self._handle = None
+
+    def register(self):
+        if self._handle is None and not bpy.app.background:
+            self._handle = bpy.types.SpaceGraphEditor.draw_handler_add(
+                self._callback, (), 'WINDOW', self._stage)
+
+    def unregister(self):
+        if self._handle is not None:
+            bpy.types.SpaceGraphEditor.draw_handler_remove(self._handle, 'WINDOW')
+            self._handle = None
 
 
-def unregister():
-    global _handle
-    if _handle is not None:
-        bpy.types.SpaceGraphEditor.draw_handler_remove(_handle, 'WINDOW')
-        _handle = None
+_drawing = GraphEditorDrawing(draw_callback, 'POST_VIEW')
+register = _drawing.register
+unregister = _drawing.unregister
