@@ -439,7 +439,7 @@ def commit_pending(s, sort=False):
         if sort and ch.fcurve is not None and not keydiff.is_sorted_times(ch.good.co):
             if keydiff.same(curves.read_co(ch.fcurve), ch.shown.co):
                 s.sort_channel(i)
-    s.save_state()
+    s.save_state(cps=p.grab_set.union(p.result))
 
 
 def poll_transform_end(s):

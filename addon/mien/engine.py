@@ -781,3 +781,10 @@ def lipsync_check(model, track, mapping, start_frame):
     """Which cues the current animation misses."""
     return _lipsync_json(model, "mien_lipsync_check", os.fsencode(track), os.fsencode(mapping),
                          float(start_frame))
+
+
+# ---------------------------------------------------------------------- one requirement's pose
+def requirement_posed(model, requirement, posed):
+    """Pose or withdraw one requirement by its id (mien_requirement_posed)."""
+    model._check("mien_requirement_posed",
+                 model._lib.mien_requirement_posed(model._h, int(requirement), int(bool(posed))))

@@ -77,4 +77,4 @@ def insert_and_delete(s, chans, cur, moves):
         "%s %+d key%s" % (s.channels[i].name, len(ins) - len(rem),
                           "" if abs(len(ins) - len(rem)) == 1 else "s")
         for i, ins, rem in plan)
-    s.save_state()
+    s.save_state(channels=touched)

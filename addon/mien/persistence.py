@@ -13,6 +13,8 @@ redo would bring them back. Mien remembers, per unrepaired state, what its repai
 and the redo handler shows the repair again.
 """
 
+import json
+
 from . import compat, curves
 
 STATE_PROPERTY = "mien_state"  # ID property on the Key: mien_state_json, saved in the .blend
@@ -30,6 +32,33 @@ def saved_state(key):
 def store_state(key, text):
     if key.get(STATE_PROPERTY) != text:
         key[STATE_PROPERTY] = text
+
+
+def state_references(text):
+    """The (channel name, time) of every CP a saved state names: the keys its local
+    constraints, expression actions and local requirements of texts are bound to."""
+    doc = json.loads(text)
+    groups = [entry.get("cps") or () for part in ("locals", "actions") for entry in doc.get(part, ())]
+    groups += [cps or () for t in doc.get("texts", ()) for cps in t.get("local_cps", ())]
+    return {(ref["channel"], float(ref["time"])) for cps in groups for ref in cps}
+
+
+def state_cps(text, model, by_name, channels):
+    """(CP ids, channel indices) of the CPs the state `text` names, or None when one of them is
+    not in `model`. The engine writes each CP's time exactly (a JSON double), so they are
+    found by equality."""
+    refs = state_references(text)
+    named_channels = {by_name.get(name) for name, _t in refs}
+    if None in named_channels:
+        return None
+    at = {}
+    for i in named_channels:
+        ids, ts, _vs = model.channel_get_cps(channels[i].cid)
+        at.update(((channels[i].name, t), cp) for cp, t in zip(ids, ts))
+    named_cps = {at.get(ref) for ref in refs}
+    if None in named_cps:
+        return None
+    return named_cps, named_channels
 
 
 def digest_key(key):

@@ -17,6 +17,8 @@ builds it from scratch.
 Nothing here writes a curve: Blender's undo restored them exactly, and they stay so.
 """
 
+import json
+
 from . import curves, engine, keydiff, persistence
 from .session import read_snap
 
@@ -131,6 +133,55 @@ def _take_back(s, changed):
             reloaded.append(ch.name)
 
 
+def _without_posed(doc):
+    """A parsed state with every posed flag taken out (what posing or withdrawing changes)."""
+    out = dict(doc)
+    out["texts"] = [{k: v for k, v in t.items() if k != "posed"} for t in doc.get("texts", ())]
+    for part in ("locals", "actions"):
+        out[part] = [{k: v for k, v in e.items() if k != "posed"} for e in doc.get(part, ())]
+    return out
+
+
+def _text_requirements(model):
+    """{origin: [requirement ids in load order]} of the model's live requirements."""
+    out = {}
+    for r in model.requirements().get("requirements", []):
+        out.setdefault(r.get("origin"), []).append(r["id"])
+    return {origin: sorted(ids) for origin, ids in out.items()}
+
+
+def _pose_as_saved(s, text):
+    """When the saved state differs from the model's only in which requirements of its texts
+    are posed (a set posed or withdrawn), pose and withdraw them so (no CP moves). False when
+    the difference is another (the state is then restored whole after the keys)."""
+    try:
+        have, want = json.loads(s.last_state), json.loads(text)
+    except (TypeError, ValueError):
+        return False
+    if _without_posed(have) != _without_posed(want) or have.get("locals") != want.get("locals") \
+            or have.get("actions") != want.get("actions"):
+        return False
+    ids = _text_requirements(s.model)
+    flips = []
+    for old, new in zip(have["texts"], want["texts"]):
+        if old.get("posed") == new.get("posed"):
+            continue
+        live = [p for p in old.get("posed", ()) if p is not None]
+        mine = ids.get(old.get("origin"), [])
+        if len(live) != len(mine) or len(old["posed"]) != len(new.get("posed", ())):
+            return False  # requirements of this origin that are not the text's own
+        at = iter(mine)
+        for was, now in zip(old["posed"], new["posed"]):
+            if (was is None) != (now is None):
+                return False
+            rid = next(at) if was is not None else None
+            if was != now:
+                flips.append((rid, now))
+    for rid, posed in flips:
+        engine.requirement_posed(s.model, rid, posed)
+    return True
+
+
 def after_undo(s, redo=False):
     """Bring session s in line with the curves and state Blender's undo or redo restored (with
     redo, after showing a repair remembered for it again: persistence.py). True when the
@@ -156,12 +207,22 @@ def after_undo(s, redo=False):
     for i, ch in enumerate(s.channels):
         if i not in changed and ch.good is not None:
             ch.show_good(ch.good)  # an edit dropped part way showed other keys
+    # a change of the requirements: their pose flags before the keys (the keys Blender brought
+    # back were accepted under the flags it brought back), the rest after them (the state
+    # names its CPs by frame)
+    requirements = text != s.last_state
+    if requirements and _pose_as_saved(s, text):
+        requirements = False
     _take_back(s, changed)
     # the Key's state is the model's (a reload drops the local constraints on the channel's
     # keys, a key taken out and put back those on it: the state names them by frame)
-    if s.model.state_json() != text:
+    state = s.model.state_json()
+    if state != text and requirements:
+        s.model.state_restore(text)  # on the model's CPs: no channel is loaded again
+        state = s.model.state_json()
+    if state != text:
         return False
-    s.last_state = text
+    s.state_saved(text)
     s.version += 1
     s.status = ""
     return True

@@ -105,7 +105,9 @@ class Session:
         self.build_error = ""
         self.busy = False         # inside process(): the writes it makes are not new edits
         self.timings = []         # seconds spent per processed update (for the benchmark)
-        self.last_state = None
+        self.last_state = None    # mien_state_json of the model as the Key holds it
+        self.state_refs = None    # (CPs, channel indices) last_state names, found on first use
+        self.state_writes = 0     # serialisations by save_state (tests read it)
         self.version = 0          # bumped whenever the good state changes (for drawing caches)
         self.build()
 
@@ -147,6 +149,7 @@ class Session:
                                                  array.array("d", snap.co[1::2])))
         ch.show_good(snap)
         self.cp_channel.update(dict.fromkeys(snap.ids, i))
+        self.state_refs = None  # the channel's CPs are new
 
     def _read_sorted(self, i):
         """Channel i's keys, sorted by time first where they are not."""
@@ -210,13 +213,38 @@ class Session:
         if self.last_state:
             self._restore_state(self.last_state, "state could not be restored after a rollback")
 
-    def save_state(self):
-        """Store mien_state_json on the Key (saved with the .blend, restored by undo)."""
+    def save_state(self, cps=None, channels=None):
+        """Store mien_state_json on the Key (saved with the .blend, restored by undo). After an
+        edit of keys, `cps` (CPs moved, inserted or removed) and `channels` (indices of channels
+        whose CPs may have changed in any way) say what it touched: the state names CPs only
+        by channel and time, so when it names none of those it is the text on the Key already
+        and is not serialised again."""
         key = self.key
         if key is None:
             return
+        if (cps is not None or channels is not None) and self._state_unchanged(key, cps, channels):
+            return
         self.last_state = self.model.state_json()
+        self.state_refs = None
+        self.state_writes += 1
         persistence.store_state(key, self.last_state)
+
+    def state_saved(self, text):
+        """The Key holds `text`, which is the model's state (after undo or redo: the CPs it
+        names may have other ids now)."""
+        self.last_state = text
+        self.state_refs = None
+
+    def _state_unchanged(self, key, cps, channels):
+        if self.last_state is None or persistence.saved_state(key) != self.last_state:
+            return False
+        if self.state_refs is None:
+            self.state_refs = persistence.state_cps(self.last_state, self.model, self.by_name,
+                                                    self.channels)
+        if self.state_refs is None:
+            return False
+        named_cps, named_channels = self.state_refs
+        return not (named_cps.intersection(cps or ()) or named_channels.intersection(channels or ()))
 
     # ------------------------------------------------------------------ writing keys
     def show(self, i, order, pos):
@@ -404,7 +432,7 @@ class Session:
         for i in chans:
             self.sync_from_model(i)
         self.version += 1
-        self.save_state()
+        self.save_state(cps=changes)
         return changes
 
     def selected_cps(self, selected_curves=False):

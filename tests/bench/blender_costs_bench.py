@@ -161,10 +161,28 @@ def enforcement_on(obj):
     edit = s.model.solve(engine.CHOICE_BEST, 0)
     s.apply_edit(edit)
     scene.mien.enabled = False
+    prof = _profiler()
     t = time.perf_counter()
-    scene.mien.enabled = True
+    if prof:
+        prof.runcall(setattr, scene.mien, "enabled", True)
+    else:
+        scene.mien.enabled = True
     again = time.perf_counter() - t
+    _print_profile(prof, "tottime", 20)
     return first, again
+
+
+def _profiler():
+    if not args.profile:
+        return None
+    import cProfile
+    return cProfile.Profile()
+
+
+def _print_profile(prof, order, lines):
+    if prof is not None:
+        import pstats
+        pstats.Stats(prof).sort_stats(order).print_stats(lines)
 
 
 def drag(obj, channel, index, moves=40):

@@ -2,7 +2,7 @@
 (resync.py): a drag, a typed value, a deleted and an inserted key come back by edits of the
 model, with no channel loaded again; the kept model is exactly what a build from the restored
 file gives (the same keys, the same state, the same check), and it enforces the requirements
-afterwards. A change of the requirements themselves is undone by a build."""
+afterwards. Undo of a change of the requirements themselves: test_state_commits.py."""
 import array
 
 import bpy
@@ -125,7 +125,9 @@ def test_delete_and_insert_undo_keep_the_session(enable):
     undo_and_redo(s, obj, deleted, inserted)
 
 
-def test_undo_of_new_requirements_builds_the_session_again(enable):
+def test_undo_of_replaced_requirements_keeps_the_session(enable):
+    """Requirements loaded again under the same origin replace the text: undo and redo restore
+    the other text on the same model."""
     obj, s, _before = ready(enable)
     load_requirements(s, REQ_KEY_GAP)
     bpy.ops.ed.undo_push(message="Load Requirements")
@@ -133,13 +135,14 @@ def test_undo_of_new_requirements_builds_the_session_again(enable):
     loaded = [r["name"] for r in s.model.requirements()["requirements"]]
     assert loaded != ["jaw step"]
     assert bpy.ops.ed.undo() == {'FINISHED'}
-    s2 = sessions.get_session()
-    assert s2 is not s
-    assert [r["name"] for r in s2.model.requirements()["requirements"]] == ["jaw step"]
+    assert sessions.get_session() is s
+    assert [r["name"] for r in s.model.requirements()["requirements"]] == ["jaw step"]
+    assert_like_a_build(s)
     assert bpy.ops.ed.redo() == {'FINISHED'}
-    names = [r["name"] for r in sessions.get_session().model.requirements()["requirements"]]
-    assert names == loaded
+    assert sessions.get_session() is s
+    assert [r["name"] for r in s.model.requirements()["requirements"]] == loaded
     assert blender_keys(bpy.data.objects["Face"]) == after
+    assert_like_a_build(s)
 
 
 def test_an_edit_right_after_undo_is_enforced(enable):
