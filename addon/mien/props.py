@@ -12,7 +12,7 @@ def _enabled_update(self, context):
     if self.enabled:
         # start from the curves as they are now: edits made while enforcement was off are not
         # a pending change to repair or revert
-        sessions.drop_sessions()
+        sessions.resume_sessions()
         s = sessions.get_session(context)
         if s is not None:
             s.status = "Mien: enforcing the posed requirements"

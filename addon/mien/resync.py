@@ -25,6 +25,9 @@ from .session import read_snap
 # A bound on the keys taken back one engine call each (an undone Repair of a whole take can
 # change every key): beyond it the session is built again.
 MAX_CHANGED_KEYS = 100000
+# Keys of one channel removed and inserted one engine call each; a channel with more is loaded
+# again whole (one mien_channel_set_cps costs about as much as a few dozen removes).
+MAX_KEYS_REINSERTED = 32
 HOLD_ALL = engine.BLOCK_KEEP_TIMING | engine.BLOCK_KEEP_VALUES
 reloaded = []  # channels the last undo or redo loaded again whole (tests and benchmarks read it)
 
@@ -96,6 +99,8 @@ def _edit_model(s, changed):
         cid = s.channels[i].cid
         off = {cp: tv for cp, tv in moves.items()
                if tuple(keydiff.f32(x) for x in s.model.cp_get(cp)) != tuple(tv)}
+        if len(removed) + len(off) + len(inserted) > MAX_KEYS_REINSERTED:
+            continue  # left different: _take_back loads it again
         for cp in removed + list(off):
             s.model.cp_remove(cp, HOLD_ALL)
             engine_changed()
@@ -124,10 +129,8 @@ def _take_back(s, changed):
         if keydiff.same_keys(ts, vs, co):
             if ch.good is not None and ids == ch.good.ids and keydiff.same(co, ch.good.co):
                 continue
-            for cp in ch.good.ids if ch.good is not None else ():
-                s.cp_channel.pop(cp, None)
             ch.show_good(read_snap(ch.fcurve, ids))
-            s.cp_channel.update(dict.fromkeys(ids, i))
+            s.cp_channel.set_channel(i, ids)
         else:
             s.reload_channel(i)
             reloaded.append(ch.name)

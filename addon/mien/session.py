@@ -14,6 +14,7 @@ import array
 import bpy
 
 from . import compat, curves, engine, enforcement, keydiff, persistence
+from .cp_map import CpChannels
 
 # Up to this many keys of a channel are written one by one (cost independent of the take's
 # length); more, or a changed order, and the whole channel is written in bulk.
@@ -97,7 +98,7 @@ class Session:
         self.channels = []
         self.by_name = {}
         self.by_cid = {}
-        self.cp_channel = {}
+        self.cp_channel = CpChannels()
         self.pending = None       # enforcement.Pending while an edit is in progress
         self.status = ""          # one line for the status bar / panel
         self.notice = ""          # what the last repair did unasked, for the status bar once
@@ -140,15 +141,16 @@ class Session:
                                        curves.neutral_value(ch.vmin, ch.vmax))
         self.model = model
         self.by_cid = {ch.cid: i for i, ch in enumerate(self.channels)}
-        self.cp_channel = {}
+        self.cp_channel = CpChannels()
 
     def _take_keys(self, i, snap):
         """The model's CPs of channel i become snap's keys; snap is the channel's good state."""
         ch = self.channels[i]
-        snap.renumber(self.model.channel_set_cps(ch.cid, array.array("d", snap.co[0::2]),
-                                                 array.array("d", snap.co[1::2])))
+        # as lists: an array of doubles is made from a list at C speed, not from float32s
+        snap.renumber(self.model.channel_set_cps(ch.cid, snap.co[0::2].tolist(),
+                                                 snap.co[1::2].tolist()))
         ch.show_good(snap)
-        self.cp_channel.update(dict.fromkeys(snap.ids, i))
+        self.cp_channel.set_channel(i, snap.ids)
         self.state_refs = None  # the channel's CPs are new
 
     def _read_sorted(self, i):
@@ -162,11 +164,7 @@ class Session:
 
     def reload_channel(self, i):
         """Load channel i again from its F-curve as build() does (its keys get new CPs)."""
-        ch = self.channels[i]
-        if ch.good is not None:
-            for cp in ch.good.ids:
-                self.cp_channel.pop(cp, None)
-        self._take_keys(i, read_snap(ch.fcurve, ()))
+        self._take_keys(i, read_snap(self.channels[i].fcurve, ()))
 
     def _restore_state(self, text, what):
         try:
@@ -333,6 +331,7 @@ class Session:
         ids, ts, vs = self.model.channel_get_cps(ch.cid)
         if not ids and ch.fcurve is None:
             ch.show_good(None)
+            self.cp_channel.drop_channel(i)
             return
         fc = self._ensure_fcurve(i)
         old = ch.good
@@ -364,11 +363,7 @@ class Session:
                 hr[2 * j + 1] += dv
         curves.write_keys(fc, co, hl, hr)
         fc.update()
-        if old is not None:
-            for cp in old.ids:
-                self.cp_channel.pop(cp, None)
-        for cp in ids:
-            self.cp_channel[cp] = i
+        self.cp_channel.set_channel(i, ids)
         ch.show_good(read_snap(fc, ids))
 
     def sync_all_from_model(self):
@@ -380,11 +375,9 @@ class Session:
             unchanged = g is not None and keydiff.same_keys(ts, vs, g.co)
             if unchanged:
                 if ids != g.ids:
-                    for cp in g.ids:
-                        self.cp_channel.pop(cp, None)
                     g.renumber(ids)
                     ch.show_good(g)
-                    self.cp_channel.update(dict.fromkeys(ids, i))
+                    self.cp_channel.set_channel(i, ids)
                 continue
             if ids or g is not None:
                 self.sync_from_model(i)

@@ -100,19 +100,34 @@ def drop_sessions():
     _read_at_undo.clear()
 
 
-def resync_sessions(redo=False):
-    """After undo or redo: keep the sessions that match the restored data again (resync.py),
-    drop the others. redo: show the repairs Mien remembered for redo again first."""
+def _keep_matching(redo, why):
+    """Keep the sessions that resync.py can bring in line with the curves and state the Keys
+    hold now, drop the others."""
     for name, s in list(_sessions.items()):
         try:
             kept = resync.after_undo(s, redo)
         except (engine.MienError, ReferenceError, RuntimeError) as e:
-            print("Mien: the session of %s is built again after undo: %s" % (name, e))
+            print("Mien: the session of %s is built again %s: %s" % (name, why, e))
             kept = False
         if not kept:
             s.forget_pending()
             del _sessions[name]
     _other_digests.clear()
+
+
+def resume_sessions():
+    """Enforcement switched on again: a session kept while it was off takes the curves as they
+    are now (edits made meanwhile are neither repaired nor reverted; the session is kept only
+    when it is then what a build would give), instead of a build that poses every requirement
+    on every channel again."""
+    _keep_matching(False, "as enforcement starts")
+    _read_at_undo.clear()
+
+
+def resync_sessions(redo=False):
+    """After undo or redo: keep the sessions that match the restored data again (resync.py),
+    drop the others. redo: show the repairs Mien remembered for redo again first."""
+    _keep_matching(redo, "after undo")
     _read_at_undo.clear()
     _read_at_undo.update(_sessions)
     if _sessions and not bpy.app.timers.is_registered(_forget_read_at_undo):

@@ -9,8 +9,9 @@ take repeated four times (52 x 7652 keys). Both get the requirements of
 examples/requirements/livelinkface-take.toml and are repaired first. Measured, as Mien's own
 handler time (the depsgraph, undo and redo handlers and the session use right after, where a
 dropped session is built again):
-  enforcement on      the first session (no state on the Key yet), and again with the take's
-                      requirements saved on the Key (as when a file is opened)
+  enforcement on      the first session (no state on the Key yet), switched off and on again,
+                      and on after the file is opened (the sessions dropped, the take's
+                      requirements saved on the Key)
   drag                its first mouse move, the median of the further moves, the commit once
                       the transform is confirmed (what the commit timer does)
   delete / insert     ten keys deleted in one update, ten inserted (per key)
@@ -55,16 +56,18 @@ if not engine.available():
 
 # ---------------------------------------------------------------------- Mien's handler time
 mien_time = [0.0]
+mien_cpu = [0.0]  # the same, CPU time of Blender's main thread (the machine is shared)
 
 
 def _timed(fn):
     @bpy.app.handlers.persistent  # stays registered across open_mainfile, like Mien's own
     def wrapper(*a):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         try:
             return fn(*a)
         finally:
             mien_time[0] += time.perf_counter() - t
+            mien_cpu[0] += time.thread_time() - c
     return wrapper
 
 
@@ -75,14 +78,18 @@ for name, fn in handlers.HANDLERS:
 
 def mien_part(action):
     """(Mien's seconds, wall seconds) of action() followed by the session's next use."""
-    mien_time[0] = 0.0
+    mien_time[0] = mien_cpu[0] = 0.0
     t = time.perf_counter()
     action()
     wall = time.perf_counter() - t
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.thread_time()
     sessions.get_session()  # the panel's first draw after undo: a dropped session is built here
     use = time.perf_counter() - t
+    cpu_times.append(mien_cpu[0] + time.thread_time() - c)
     return mien_time[0] + use, wall + use
+
+
+cpu_times = []  # CPU seconds of each timed step, in the order measured (printed as CPU)
 
 
 def update():
@@ -153,23 +160,29 @@ def ms(x):
 def enforcement_on(obj):
     scene = bpy.context.scene
     scene.mien.window = 24
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.thread_time()
     scene.mien.enabled = True
     first = time.perf_counter() - t
+    cpu_times.append(time.thread_time() - c)
     s = sessions.get_session()
     s.model.requirements_load_file(args.requirements)
     edit = s.model.solve(engine.CHOICE_BEST, 0)
     s.apply_edit(edit)
-    scene.mien.enabled = False
-    prof = _profiler()
-    t = time.perf_counter()
-    if prof:
-        prof.runcall(setattr, scene.mien, "enabled", True)
-    else:
-        scene.mien.enabled = True
-    again = time.perf_counter() - t
-    _print_profile(prof, "tottime", 20)
-    return first, again
+    times = [first]
+    for reopened in (False, True):
+        scene.mien.enabled = False
+        if reopened:
+            sessions.drop_sessions()  # what opening the file does (handlers.on_load_post)
+        prof = _profiler()
+        t, c = time.perf_counter(), time.thread_time()
+        if prof:
+            prof.runcall(setattr, scene.mien, "enabled", True)
+        else:
+            scene.mien.enabled = True
+        times.append(time.perf_counter() - t)
+        cpu_times.append(time.thread_time() - c)
+        _print_profile(prof, "tottime", 20)
+    return times
 
 
 def _profiler():
@@ -202,14 +215,17 @@ def drag(obj, channel, index, moves=40):
         k.co = (co[0], co[1] + dv)
         k.handle_left = (hl[0], hl[1] + dv)
         k.handle_right = (hr[0], hr[1] + dv)
-        mien_time[0] = 0.0
+        mien_time[0] = mien_cpu[0] = 0.0
         prof.runcall(update) if prof and m == 1 else update()
         per.append(mien_time[0])
+        if m == 1:
+            cpu_times.append(mien_cpu[0])
     # the commit once the transform is confirmed, as the timer makes it (handlers._poll_pending)
     s = sessions.get_session()
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.thread_time()
     prof.runcall(s.commit_pending, True) if prof else s.commit_pending(True)
     commit = time.perf_counter() - t
+    cpu_times.append(time.thread_time() - c)
     if prof is not None:
         import pstats
         pstats.Stats(prof).sort_stats("tottime").print_stats(15)
@@ -258,9 +274,10 @@ def undo_redo(rounds):
 def bench(kind):
     obj = build_take(kind)
     n = len(next(iter(fcurves(obj).values())).keyframe_points)
-    first_on, again_on = enforcement_on(obj)
-    print("%s: 52 x %d keys; enforcement on %s ms, again with the requirements on the Key %s ms"
-          % (kind, n, ms(first_on), ms(again_on)), flush=True)
+    first_on, again_on, reopened_on = enforcement_on(obj)
+    print("%s: 52 x %d keys; enforcement on %s ms, off and on again %s ms, on after the file "
+          "is opened (its requirements on the Key) %s ms"
+          % (kind, n, ms(first_on), ms(again_on), ms(reopened_on)), flush=True)
     bpy.ops.ed.undo_push(message="ready")
     first, move, commit = drag(obj, "JawOpen", n // 2)
     bpy.ops.ed.undo_push(message="Move Keyframes")
@@ -280,13 +297,16 @@ def bench(kind):
     print("  undo of the delete: Mien %s ms (whole undo %s ms); redo: Mien %s ms (whole %s ms)" % (
         "/".join(ms(x) for x in d["undo"]), "/".join(ms(x) for x in d["undo_wall"]),
         "/".join(ms(x) for x in d["redo"]), "/".join(ms(x) for x in d["redo_wall"])), flush=True)
-    print("RESULT %s on %s %s first-move %s move %s commit %s delete/key %s insert/key %s "
+    print("RESULT %s on %s %s reopened-on %s first-move %s move %s commit %s delete/key %s insert/key %s "
           "undo %s redo %s undo-delete %s redo-delete %s" % (
-              kind, ms(first_on), ms(again_on), ms(first), ms(move), ms(commit), ms(per_del),
+              kind, ms(first_on), ms(again_on), ms(reopened_on), ms(first), ms(move), ms(commit), ms(per_del),
               ms(per_ins), ms(statistics.median(u["undo"])), ms(statistics.median(u["redo"])),
               ms(statistics.median(d["undo"])), ms(statistics.median(d["redo"]))), flush=True)
 
 
 print("add-on: %s, library: %s" % (os.path.dirname(mien.__file__), engine.library_path()))
 for kind in args.takes.split(","):
+    del cpu_times[:]
     bench(kind)
+    # on x3 (first, again, reopened), first move, commit, then undo/redo of the drag and the delete
+    print("CPU %s %s" % (kind, " ".join(ms(x) for x in cpu_times)), flush=True)

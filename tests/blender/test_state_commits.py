@@ -119,3 +119,25 @@ def test_undo_and_redo_of_a_local_constraint_keep_the_session(enable):
     sessions.flush()
     assert_state_is_the_models(obj, s)
     assert '"time":17.0' in stored(obj)
+
+
+def test_enforcement_switched_on_again_keeps_the_session(enable):
+    """Keys edited while enforcement was off are taken as they are, neither repaired nor
+    reverted: the session is kept when the model can hold them, built again otherwise, and is
+    in either case what a build gives."""
+    obj, s, _before = ready(enable)
+    props = bpy.context.scene.mien
+    props.enabled = False
+    fcurve(obj, "Smile").keyframe_points[1].co = (15, 0.25)  # within every requirement
+    update()
+    props.enabled = True
+    assert sessions.get_session() is s
+    assert_like_a_build(s)
+    props.enabled = False
+    fcurve(obj, "JawOpen").keyframe_points[1].co = (10, 0.9)  # breaks the jaw step: kept so
+    update()
+    props.enabled = True
+    s2 = sessions.get_session()
+    assert abs(fcurve(obj, "JawOpen").keyframe_points[1].co[1] - 0.9) < 1e-6
+    assert abs(fcurve(obj, "JawOpen").keyframe_points[0].co[1]) < 1e-6, "repaired on switching on"
+    assert_like_a_build(s2)
