@@ -252,22 +252,23 @@ def _edit(s, changed, cur):
         if post != pre:
             touched = [ch.fcurve for i, ch in enumerate(s.channels)
                        if ch.fcurve is not None and (i in changed or pre[i] != post[i])]
-            persistence.remember_repair(key, hash(b"|".join(pre)), touched)
+            persistence.remember_repair(key, persistence.digest_of_parts(pre), touched)
 
 
 def _memory_parts(s, cur=None):
-    """Per channel, the bytes persistence.digest_key() would read from Blender, taken from what this
-    session knows Blender shows (cur: channels just read) without reading any F-curve."""
+    """Per channel, the part of persistence.digest_key() it would read from Blender, taken from
+    what this session knows Blender shows (cur: channels just read) without reading any
+    F-curve; a snapshot's part is kept with it, so only the channels read cost anything."""
     parts = []
     for i, ch in enumerate(s.channels):
         if ch.fcurve is None:
-            parts.append(b"-")
+            parts.append(persistence.co_digest(None))
         elif cur is not None and cur.get(i) is not None:
-            parts.append(cur[i][0].tobytes())
+            parts.append(persistence.co_digest(cur[i][0]))
         elif ch.shown is not None:
-            parts.append(ch.shown.co.tobytes())
+            parts.append(ch.shown.digest())
         else:
-            parts.append(b"")
+            parts.append(persistence.co_digest(curves.floats(0)))
     return parts
 
 

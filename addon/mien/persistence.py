@@ -70,7 +70,16 @@ def digest_key(key):
 
 def digest_of(cos):
     """digest_key() from the keys already read: one co array per channel, None for no curve."""
-    return hash(b"|".join(b"-" if co is None else co.tobytes() for co in cos))
+    return digest_of_parts(co_digest(co) for co in cos)
+
+
+def co_digest(co):
+    """One channel's part of digest_of() (None: no curve); a session keeps it per snapshot."""
+    return hash(b"-" if co is None else co.tobytes())
+
+
+def digest_of_parts(parts):
+    return hash(tuple(parts))
 
 
 def remember_repair(key, before_digest, fcurves):

@@ -26,7 +26,7 @@ class Snap:
     never changed in place: a new order gets a new list, so copies share it and "same order"
     is an identity test instead of a comparison of the whole channel."""
 
-    __slots__ = ("ids", "co", "hl", "hr", "sel", "_index")
+    __slots__ = ("ids", "co", "hl", "hr", "sel", "_index", "_digest")
 
     def __init__(self, ids, co, hl, hr, sel):
         self.ids = ids
@@ -35,6 +35,13 @@ class Snap:
         self.hr = hr
         self.sel = sel
         self._index = None
+        self._digest = None
+
+    def digest(self):
+        """persistence.co_digest(co), kept until co is written (the writers below reset it)."""
+        if self._digest is None:
+            self._digest = persistence.co_digest(self.co)
+        return self._digest
 
     @property
     def n(self):
@@ -55,6 +62,7 @@ class Snap:
         c = Snap(self.ids, array.array("f", self.co), array.array("f", self.hl),
                  array.array("f", self.hr), array.array("b", self.sel))
         c._index = self._index
+        c._digest = self._digest
         return c
 
     def pos(self, cp):
@@ -262,6 +270,7 @@ class Session:
         where, gi = shown.index, g.index
         kp = ch.fcurve.keyframe_points
         co, hl, hr = shown.co, shown.hl, shown.hr
+        shown._digest = None
         for cp in touch:
             j = where.get(cp)
             k = gi.get(cp)
@@ -310,6 +319,7 @@ class Session:
         if shown.ids is not order:
             shown.renumber(order)
         shown.co, shown.hl, shown.hr = co, hl, hr
+        shown._digest = None
 
     def restore_good(self, i, order=None):
         ch = self.channels[i]
