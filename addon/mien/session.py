@@ -24,7 +24,8 @@ MAX_KEYWISE_WRITE = 256
 class Snap:
     """One channel's keys as Blender holds them, with the CP id of each array slot. `ids` is
     never changed in place: a new order gets a new list, so copies share it and "same order"
-    is an identity test instead of a comparison of the whole channel."""
+    is an identity test instead of a comparison of the whole channel; copies share the index
+    of `ids` too (built on first use, by whichever copy needs it)."""
 
     __slots__ = ("ids", "co", "hl", "hr", "sel", "_index", "_digest")
 
@@ -34,7 +35,7 @@ class Snap:
         self.hl = hl
         self.hr = hr
         self.sel = sel
-        self._index = None
+        self._index = [None]  # {cp: slot} of ids, shared with the copies that share ids
         self._digest = None
 
     def digest(self):
@@ -50,13 +51,14 @@ class Snap:
     @property
     def index(self):
         """{cp: array slot}."""
-        if self._index is None:
-            self._index = {cp: i for i, cp in enumerate(self.ids)}
-        return self._index
+        cell = self._index
+        if cell[0] is None:
+            cell[0] = {cp: i for i, cp in enumerate(self.ids)}
+        return cell[0]
 
     def renumber(self, ids):
         self.ids = list(ids)
-        self._index = None
+        self._index = [None]
 
     def copy(self):
         c = Snap(self.ids, array.array("f", self.co), array.array("f", self.hl),

@@ -62,12 +62,12 @@ mien_cpu = [0.0]  # the same, CPU time of Blender's main thread (the machine is 
 def _timed(fn):
     @bpy.app.handlers.persistent  # stays registered across open_mainfile, like Mien's own
     def wrapper(*a):
-        t, c = time.perf_counter(), time.thread_time()
+        c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
         try:
             return fn(*a)
         finally:
             mien_time[0] += time.perf_counter() - t
-            mien_cpu[0] += time.thread_time() - c
+            mien_cpu[0] += time.thread_time() - c  # read after the wall clock, as above
     return wrapper
 
 
@@ -82,7 +82,7 @@ def mien_part(action):
     t = time.perf_counter()
     action()
     wall = time.perf_counter() - t
-    t, c = time.perf_counter(), time.thread_time()
+    c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
     sessions.get_session()  # the panel's first draw after undo: a dropped session is built here
     use = time.perf_counter() - t
     cpu_times.append(mien_cpu[0] + time.thread_time() - c)
@@ -160,7 +160,7 @@ def ms(x):
 def enforcement_on(obj):
     scene = bpy.context.scene
     scene.mien.window = 24
-    t, c = time.perf_counter(), time.thread_time()
+    c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
     scene.mien.enabled = True
     first = time.perf_counter() - t
     cpu_times.append(time.thread_time() - c)
@@ -174,7 +174,7 @@ def enforcement_on(obj):
         if reopened:
             sessions.drop_sessions()  # what opening the file does (handlers.on_load_post)
         prof = _profiler()
-        t, c = time.perf_counter(), time.thread_time()
+        c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
         if prof:
             prof.runcall(setattr, scene.mien, "enabled", True)
         else:
@@ -222,7 +222,7 @@ def drag(obj, channel, index, moves=40):
             cpu_times.append(mien_cpu[0])
     # the commit once the transform is confirmed, as the timer makes it (handlers._poll_pending)
     s = sessions.get_session()
-    t, c = time.perf_counter(), time.thread_time()
+    c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
     prof.runcall(s.commit_pending, True) if prof else s.commit_pending(True)
     commit = time.perf_counter() - t
     cpu_times.append(time.thread_time() - c)
