@@ -64,6 +64,10 @@ class CpChannels:
     def __contains__(self, cp):
         return self.get(cp) is not None
 
+    def held_one_by_one(self):
+        """How many CPs are held id by id (the others by ranges)."""
+        return len(self._single)
+
     def items(self):
         for first, n, i in self._ranges:
             for cp in range(first, first + n):

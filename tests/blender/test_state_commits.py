@@ -29,6 +29,7 @@ def assert_state_is_the_models(obj, s):
 
 def test_commits_write_the_state_only_when_it_names_an_edited_key(enable):
     obj, s, _before = ready(enable)
+    assert s.cp_channel.held_one_by_one() == 0  # each channel loaded whole: one range of ids
     add_smile_local(s)
     assert_state_is_the_models(obj, s)
     writes = s.state_writes
@@ -62,6 +63,9 @@ def test_commits_write_the_state_only_when_it_names_an_edited_key(enable):
 
 def test_undo_and_redo_of_withdrawing_a_set_keep_the_session(enable):
     obj, s, before = ready(enable)
+    restored = []  # the pose flags alone are set: the state is not restored whole
+    state_restore = s.model.state_restore
+    s.model.state_restore = lambda text: (restored.append(text), state_restore(text))
     s.model.set_posed("face", False)
     s.model_changed()
     bpy.ops.ed.undo_push(message="Pose Requirement Set")
@@ -73,6 +77,7 @@ def test_undo_and_redo_of_withdrawing_a_set_keep_the_session(enable):
         assert [r["posed"] for r in s.model.requirements()["requirements"]] == [posed]
         assert blender_keys(bpy.data.objects["Face"]) == before
         assert_like_a_build(s)
+    assert restored == []
     # withdrawn: a jump the jaw step forbids is kept as it is
     fcurve(bpy.data.objects["Face"], "JawOpen").keyframe_points[1].co = (10, 0.9)
     update()
