@@ -15,9 +15,9 @@ dropped session is built again):
   drag                its first mouse move, the median of the further moves, the commit once
                       the transform is confirmed (what the commit timer does)
   delete / insert     ten keys deleted in one update, ten inserted (per key)
-  undo / redo         Ctrl+Z and Ctrl+Shift+Z of that drag and of that delete (bpy.ops.ed.undo
-                      with the steps pushed as Blender's UI pushes them); Blender's own part is
-                      the operator's time minus Mien's
+  undo / redo         Ctrl+Z and Ctrl+Shift+Z of that drag, of that delete and of withdrawing
+                      the requirement set (bpy.ops.ed.undo with the steps pushed as Blender's
+                      UI pushes them); Blender's own part is the operator's time minus Mien's
 --addon picks the add-on folder to measure (another checkout's, to compare old and new in one
 series with the same libmien: MIEN_LIBRARY).
 """
@@ -43,6 +43,7 @@ ap.add_argument("--takes", default="long,x4")
 ap.add_argument("--repeat", type=int, default=3, help="undo/redo rounds per take")
 ap.add_argument("--profile", action="store_true", help="print where undo and redo spend their time")
 args = ap.parse_args(argv)
+SET_NAME = "livelinkface-take"  # the requirement set of --requirements, withdrawn and undone
 sys.path.insert(0, os.path.abspath(args.addon))
 
 import mien  # noqa: E402
@@ -239,7 +240,9 @@ def delete_keys(obj, channel, frames):
         j = next(j for j, k in enumerate(kp) if k.co[0] == f)
         kp.remove(kp[j], fast=True)
     mien_time[0] = 0.0
-    update()
+    prof = _profiler()
+    prof.runcall(update) if prof else update()
+    _print_profile(prof, "tottime", 15)
     return mien_time[0] / len(frames)
 
 
@@ -297,11 +300,20 @@ def bench(kind):
     print("  undo of the delete: Mien %s ms (whole undo %s ms); redo: Mien %s ms (whole %s ms)" % (
         "/".join(ms(x) for x in d["undo"]), "/".join(ms(x) for x in d["undo_wall"]),
         "/".join(ms(x) for x in d["redo"]), "/".join(ms(x) for x in d["redo_wall"])), flush=True)
+    s = sessions.get_session()  # what the Pose Requirement Set operator does: withdraw the set
+    s.model.set_posed(SET_NAME, False)
+    s.model_changed()
+    bpy.ops.ed.undo_push(message="Pose Requirement Set")
+    w = undo_redo(args.repeat)
+    print("  undo of withdrawing the set: Mien %s ms (whole undo %s ms); redo: Mien %s ms (whole %s ms)" % (
+        "/".join(ms(x) for x in w["undo"]), "/".join(ms(x) for x in w["undo_wall"]),
+        "/".join(ms(x) for x in w["redo"]), "/".join(ms(x) for x in w["redo_wall"])), flush=True)
     print("RESULT %s on %s %s reopened-on %s first-move %s move %s commit %s delete/key %s insert/key %s "
-          "undo %s redo %s undo-delete %s redo-delete %s" % (
+          "undo %s redo %s undo-delete %s redo-delete %s undo-withdraw %s redo-withdraw %s" % (
               kind, ms(first_on), ms(again_on), ms(reopened_on), ms(first), ms(move), ms(commit), ms(per_del),
               ms(per_ins), ms(statistics.median(u["undo"])), ms(statistics.median(u["redo"])),
-              ms(statistics.median(d["undo"])), ms(statistics.median(d["redo"]))), flush=True)
+              ms(statistics.median(d["undo"])), ms(statistics.median(d["redo"])),
+              ms(statistics.median(w["undo"])), ms(statistics.median(w["redo"]))), flush=True)
 
 
 print("add-on: %s, library: %s" % (os.path.dirname(mien.__file__), engine.library_path()))
