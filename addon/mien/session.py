@@ -14,6 +14,7 @@ import array
 import bpy
 
 from . import compat, curves, engine, enforcement, keydiff, persistence
+from .cp_map import CpChannels
 
 # Up to this many keys of a channel are written one by one (cost independent of the take's
 # length); more, or a changed order, and the whole channel is written in bulk.
@@ -23,9 +24,10 @@ MAX_KEYWISE_WRITE = 256
 class Snap:
     """One channel's keys as Blender holds them, with the CP id of each array slot. `ids` is
     never changed in place: a new order gets a new list, so copies share it and "same order"
-    is an identity test instead of a comparison of the whole channel."""
+    is an identity test instead of a comparison of the whole channel; copies share the index
+    of `ids` too (built on first use, by whichever copy needs it)."""
 
-    __slots__ = ("ids", "co", "hl", "hr", "sel", "_index")
+    __slots__ = ("ids", "co", "hl", "hr", "sel", "_index", "_digest")
 
     def __init__(self, ids, co, hl, hr, sel):
         self.ids = ids
@@ -33,7 +35,14 @@ class Snap:
         self.hl = hl
         self.hr = hr
         self.sel = sel
-        self._index = None
+        self._index = [None]  # {cp: slot} of ids, shared with the copies that share ids
+        self._digest = None
+
+    def digest(self):
+        """persistence.co_digest(co), kept until co is written (the writers below reset it)."""
+        if self._digest is None:
+            self._digest = persistence.co_digest(self.co)
+        return self._digest
 
     @property
     def n(self):
@@ -42,18 +51,20 @@ class Snap:
     @property
     def index(self):
         """{cp: array slot}."""
-        if self._index is None:
-            self._index = {cp: i for i, cp in enumerate(self.ids)}
-        return self._index
+        cell = self._index
+        if cell[0] is None:
+            cell[0] = {cp: i for i, cp in enumerate(self.ids)}
+        return cell[0]
 
     def renumber(self, ids):
         self.ids = list(ids)
-        self._index = None
+        self._index = [None]
 
     def copy(self):
         c = Snap(self.ids, array.array("f", self.co), array.array("f", self.hl),
                  array.array("f", self.hr), array.array("b", self.sel))
         c._index = self._index
+        c._digest = self._digest
         return c
 
     def pos(self, cp):
@@ -97,7 +108,7 @@ class Session:
         self.channels = []
         self.by_name = {}
         self.by_cid = {}
-        self.cp_channel = {}
+        self.cp_channel = CpChannels()
         self.pending = None       # enforcement.Pending while an edit is in progress
         self.status = ""          # one line for the status bar / panel
         self.notice = ""          # what the last repair did unasked, for the status bar once
@@ -105,7 +116,9 @@ class Session:
         self.build_error = ""
         self.busy = False         # inside process(): the writes it makes are not new edits
         self.timings = []         # seconds spent per processed update (for the benchmark)
-        self.last_state = None
+        self.last_state = None    # mien_state_json of the model as the Key holds it
+        self.state_refs = None    # (CPs, channel indices) last_state names, found on first use
+        self.state_writes = 0     # serialisations by save_state (tests read it)
         self.version = 0          # bumped whenever the good state changes (for drawing caches)
         self.build()
 
@@ -138,15 +151,17 @@ class Session:
                                        curves.neutral_value(ch.vmin, ch.vmax))
         self.model = model
         self.by_cid = {ch.cid: i for i, ch in enumerate(self.channels)}
-        self.cp_channel = {}
+        self.cp_channel = CpChannels()
 
     def _take_keys(self, i, snap):
         """The model's CPs of channel i become snap's keys; snap is the channel's good state."""
         ch = self.channels[i]
-        snap.renumber(self.model.channel_set_cps(ch.cid, array.array("d", snap.co[0::2]),
-                                                 array.array("d", snap.co[1::2])))
+        # as lists: an array of doubles is made from a list at C speed, not from float32s
+        snap.renumber(self.model.channel_set_cps(ch.cid, snap.co[0::2].tolist(),
+                                                 snap.co[1::2].tolist()))
         ch.show_good(snap)
-        self.cp_channel.update(dict.fromkeys(snap.ids, i))
+        self.cp_channel.set_channel(i, snap.ids)
+        self.state_refs = None  # the channel's CPs are new
 
     def _read_sorted(self, i):
         """Channel i's keys, sorted by time first where they are not."""
@@ -159,11 +174,7 @@ class Session:
 
     def reload_channel(self, i):
         """Load channel i again from its F-curve as build() does (its keys get new CPs)."""
-        ch = self.channels[i]
-        if ch.good is not None:
-            for cp in ch.good.ids:
-                self.cp_channel.pop(cp, None)
-        self._take_keys(i, read_snap(ch.fcurve, ()))
+        self._take_keys(i, read_snap(self.channels[i].fcurve, ()))
 
     def _restore_state(self, text, what):
         try:
@@ -210,13 +221,38 @@ class Session:
         if self.last_state:
             self._restore_state(self.last_state, "state could not be restored after a rollback")
 
-    def save_state(self):
-        """Store mien_state_json on the Key (saved with the .blend, restored by undo)."""
+    def save_state(self, cps=None, channels=None):
+        """Store mien_state_json on the Key (saved with the .blend, restored by undo). After an
+        edit of keys, `cps` (CPs moved, inserted or removed) and `channels` (indices of channels
+        whose CPs may have changed in any way) say what it touched: the state names CPs only
+        by channel and time, so when it names none of those it is the text on the Key already
+        and is not serialised again."""
         key = self.key
         if key is None:
             return
+        if (cps is not None or channels is not None) and self._state_unchanged(key, cps, channels):
+            return
         self.last_state = self.model.state_json()
+        self.state_refs = None
+        self.state_writes += 1
         persistence.store_state(key, self.last_state)
+
+    def state_saved(self, text):
+        """The Key holds `text`, which is the model's state (after undo or redo: the CPs it
+        names may have other ids now)."""
+        self.last_state = text
+        self.state_refs = None
+
+    def _state_unchanged(self, key, cps, channels):
+        if self.last_state is None or persistence.saved_state(key) != self.last_state:
+            return False
+        if self.state_refs is None:
+            self.state_refs = persistence.state_cps(self.last_state, self.model, self.by_name,
+                                                    self.channels)
+        if self.state_refs is None:
+            return False
+        named_cps, named_channels = self.state_refs
+        return not (named_cps.intersection(cps or ()) or named_channels.intersection(channels or ()))
 
     # ------------------------------------------------------------------ writing keys
     def show(self, i, order, pos):
@@ -236,6 +272,7 @@ class Session:
         where, gi = shown.index, g.index
         kp = ch.fcurve.keyframe_points
         co, hl, hr = shown.co, shown.hl, shown.hr
+        shown._digest = None
         for cp in touch:
             j = where.get(cp)
             k = gi.get(cp)
@@ -284,6 +321,7 @@ class Session:
         if shown.ids is not order:
             shown.renumber(order)
         shown.co, shown.hl, shown.hr = co, hl, hr
+        shown._digest = None
 
     def restore_good(self, i, order=None):
         ch = self.channels[i]
@@ -305,6 +343,7 @@ class Session:
         ids, ts, vs = self.model.channel_get_cps(ch.cid)
         if not ids and ch.fcurve is None:
             ch.show_good(None)
+            self.cp_channel.drop_channel(i)
             return
         fc = self._ensure_fcurve(i)
         old = ch.good
@@ -336,11 +375,7 @@ class Session:
                 hr[2 * j + 1] += dv
         curves.write_keys(fc, co, hl, hr)
         fc.update()
-        if old is not None:
-            for cp in old.ids:
-                self.cp_channel.pop(cp, None)
-        for cp in ids:
-            self.cp_channel[cp] = i
+        self.cp_channel.set_channel(i, ids)
         ch.show_good(read_snap(fc, ids))
 
     def sync_all_from_model(self):
@@ -352,11 +387,9 @@ class Session:
             unchanged = g is not None and keydiff.same_keys(ts, vs, g.co)
             if unchanged:
                 if ids != g.ids:
-                    for cp in g.ids:
-                        self.cp_channel.pop(cp, None)
                     g.renumber(ids)
                     ch.show_good(g)
-                    self.cp_channel.update(dict.fromkeys(ids, i))
+                    self.cp_channel.set_channel(i, ids)
                 continue
             if ids or g is not None:
                 self.sync_from_model(i)
@@ -404,7 +437,7 @@ class Session:
         for i in chans:
             self.sync_from_model(i)
         self.version += 1
-        self.save_state()
+        self.save_state(cps=changes)
         return changes
 
     def selected_cps(self, selected_curves=False):

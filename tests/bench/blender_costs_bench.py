@@ -9,14 +9,15 @@ take repeated four times (52 x 7652 keys). Both get the requirements of
 examples/requirements/livelinkface-take.toml and are repaired first. Measured, as Mien's own
 handler time (the depsgraph, undo and redo handlers and the session use right after, where a
 dropped session is built again):
-  enforcement on      the first session (no state on the Key yet), and again with the take's
-                      requirements saved on the Key (as when a file is opened)
+  enforcement on      the first session (no state on the Key yet), switched off and on again,
+                      and on after the file is opened (the sessions dropped, the take's
+                      requirements saved on the Key)
   drag                its first mouse move, the median of the further moves, the commit once
                       the transform is confirmed (what the commit timer does)
   delete / insert     ten keys deleted in one update, ten inserted (per key)
-  undo / redo         Ctrl+Z and Ctrl+Shift+Z of that drag and of that delete (bpy.ops.ed.undo
-                      with the steps pushed as Blender's UI pushes them); Blender's own part is
-                      the operator's time minus Mien's
+  undo / redo         Ctrl+Z and Ctrl+Shift+Z of that drag, of that delete and of withdrawing
+                      the requirement set (bpy.ops.ed.undo with the steps pushed as Blender's
+                      UI pushes them); Blender's own part is the operator's time minus Mien's
 --addon picks the add-on folder to measure (another checkout's, to compare old and new in one
 series with the same libmien: MIEN_LIBRARY).
 """
@@ -42,6 +43,7 @@ ap.add_argument("--takes", default="long,x4")
 ap.add_argument("--repeat", type=int, default=3, help="undo/redo rounds per take")
 ap.add_argument("--profile", action="store_true", help="print where undo and redo spend their time")
 args = ap.parse_args(argv)
+SET_NAME = "livelinkface-take"  # the requirement set of --requirements, withdrawn and undone
 sys.path.insert(0, os.path.abspath(args.addon))
 
 import mien  # noqa: E402
@@ -55,16 +57,18 @@ if not engine.available():
 
 # ---------------------------------------------------------------------- Mien's handler time
 mien_time = [0.0]
+mien_cpu = [0.0]  # the same, CPU time of Blender's main thread (the machine is shared)
 
 
 def _timed(fn):
     @bpy.app.handlers.persistent  # stays registered across open_mainfile, like Mien's own
     def wrapper(*a):
-        t = time.perf_counter()
+        c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
         try:
             return fn(*a)
         finally:
             mien_time[0] += time.perf_counter() - t
+            mien_cpu[0] += time.thread_time() - c  # read after the wall clock, as above
     return wrapper
 
 
@@ -75,14 +79,18 @@ for name, fn in handlers.HANDLERS:
 
 def mien_part(action):
     """(Mien's seconds, wall seconds) of action() followed by the session's next use."""
-    mien_time[0] = 0.0
+    mien_time[0] = mien_cpu[0] = 0.0
     t = time.perf_counter()
     action()
     wall = time.perf_counter() - t
-    t = time.perf_counter()
+    c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
     sessions.get_session()  # the panel's first draw after undo: a dropped session is built here
     use = time.perf_counter() - t
+    cpu_times.append(mien_cpu[0] + time.thread_time() - c)
     return mien_time[0] + use, wall + use
+
+
+cpu_times = []  # CPU seconds of each timed step, in the order measured (printed as CPU)
 
 
 def update():
@@ -153,18 +161,42 @@ def ms(x):
 def enforcement_on(obj):
     scene = bpy.context.scene
     scene.mien.window = 24
-    t = time.perf_counter()
+    c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
     scene.mien.enabled = True
     first = time.perf_counter() - t
+    cpu_times.append(time.thread_time() - c)
     s = sessions.get_session()
     s.model.requirements_load_file(args.requirements)
     edit = s.model.solve(engine.CHOICE_BEST, 0)
     s.apply_edit(edit)
-    scene.mien.enabled = False
-    t = time.perf_counter()
-    scene.mien.enabled = True
-    again = time.perf_counter() - t
-    return first, again
+    times = [first]
+    for reopened in (False, True):
+        scene.mien.enabled = False
+        if reopened:
+            sessions.drop_sessions()  # what opening the file does (handlers.on_load_post)
+        prof = _profiler()
+        c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
+        if prof:
+            prof.runcall(setattr, scene.mien, "enabled", True)
+        else:
+            scene.mien.enabled = True
+        times.append(time.perf_counter() - t)
+        cpu_times.append(time.thread_time() - c)
+        _print_profile(prof, "tottime", 20)
+    return times
+
+
+def _profiler():
+    if not args.profile:
+        return None
+    import cProfile
+    return cProfile.Profile()
+
+
+def _print_profile(prof, order, lines):
+    if prof is not None:
+        import pstats
+        pstats.Stats(prof).sort_stats(order).print_stats(lines)
 
 
 def drag(obj, channel, index, moves=40):
@@ -184,14 +216,17 @@ def drag(obj, channel, index, moves=40):
         k.co = (co[0], co[1] + dv)
         k.handle_left = (hl[0], hl[1] + dv)
         k.handle_right = (hr[0], hr[1] + dv)
-        mien_time[0] = 0.0
+        mien_time[0] = mien_cpu[0] = 0.0
         prof.runcall(update) if prof and m == 1 else update()
         per.append(mien_time[0])
+        if m == 1:
+            cpu_times.append(mien_cpu[0])
     # the commit once the transform is confirmed, as the timer makes it (handlers._poll_pending)
     s = sessions.get_session()
-    t = time.perf_counter()
+    c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
     prof.runcall(s.commit_pending, True) if prof else s.commit_pending(True)
     commit = time.perf_counter() - t
+    cpu_times.append(time.thread_time() - c)
     if prof is not None:
         import pstats
         pstats.Stats(prof).sort_stats("tottime").print_stats(15)
@@ -205,7 +240,9 @@ def delete_keys(obj, channel, frames):
         j = next(j for j, k in enumerate(kp) if k.co[0] == f)
         kp.remove(kp[j], fast=True)
     mien_time[0] = 0.0
-    update()
+    prof = _profiler()
+    prof.runcall(update) if prof else update()
+    _print_profile(prof, "tottime", 15)
     return mien_time[0] / len(frames)
 
 
@@ -240,9 +277,10 @@ def undo_redo(rounds):
 def bench(kind):
     obj = build_take(kind)
     n = len(next(iter(fcurves(obj).values())).keyframe_points)
-    first_on, again_on = enforcement_on(obj)
-    print("%s: 52 x %d keys; enforcement on %s ms, again with the requirements on the Key %s ms"
-          % (kind, n, ms(first_on), ms(again_on)), flush=True)
+    first_on, again_on, reopened_on = enforcement_on(obj)
+    print("%s: 52 x %d keys; enforcement on %s ms, off and on again %s ms, on after the file "
+          "is opened (its requirements on the Key) %s ms"
+          % (kind, n, ms(first_on), ms(again_on), ms(reopened_on)), flush=True)
     bpy.ops.ed.undo_push(message="ready")
     first, move, commit = drag(obj, "JawOpen", n // 2)
     bpy.ops.ed.undo_push(message="Move Keyframes")
@@ -262,13 +300,25 @@ def bench(kind):
     print("  undo of the delete: Mien %s ms (whole undo %s ms); redo: Mien %s ms (whole %s ms)" % (
         "/".join(ms(x) for x in d["undo"]), "/".join(ms(x) for x in d["undo_wall"]),
         "/".join(ms(x) for x in d["redo"]), "/".join(ms(x) for x in d["redo_wall"])), flush=True)
-    print("RESULT %s on %s %s first-move %s move %s commit %s delete/key %s insert/key %s "
-          "undo %s redo %s undo-delete %s redo-delete %s" % (
-              kind, ms(first_on), ms(again_on), ms(first), ms(move), ms(commit), ms(per_del),
+    s = sessions.get_session()  # what the Pose Requirement Set operator does: withdraw the set
+    s.model.set_posed(SET_NAME, False)
+    s.model_changed()
+    bpy.ops.ed.undo_push(message="Pose Requirement Set")
+    w = undo_redo(args.repeat)
+    print("  undo of withdrawing the set: Mien %s ms (whole undo %s ms); redo: Mien %s ms (whole %s ms)" % (
+        "/".join(ms(x) for x in w["undo"]), "/".join(ms(x) for x in w["undo_wall"]),
+        "/".join(ms(x) for x in w["redo"]), "/".join(ms(x) for x in w["redo_wall"])), flush=True)
+    print("RESULT %s on %s %s reopened-on %s first-move %s move %s commit %s delete/key %s insert/key %s "
+          "undo %s redo %s undo-delete %s redo-delete %s undo-withdraw %s redo-withdraw %s" % (
+              kind, ms(first_on), ms(again_on), ms(reopened_on), ms(first), ms(move), ms(commit), ms(per_del),
               ms(per_ins), ms(statistics.median(u["undo"])), ms(statistics.median(u["redo"])),
-              ms(statistics.median(d["undo"])), ms(statistics.median(d["redo"]))), flush=True)
+              ms(statistics.median(d["undo"])), ms(statistics.median(d["redo"])),
+              ms(statistics.median(w["undo"])), ms(statistics.median(w["redo"]))), flush=True)
 
 
 print("add-on: %s, library: %s" % (os.path.dirname(mien.__file__), engine.library_path()))
 for kind in args.takes.split(","):
+    del cpu_times[:]
     bench(kind)
+    # on x3 (first, again, reopened), first move, commit, then undo/redo of the drag and the delete
+    print("CPU %s %s" % (kind, " ".join(ms(x) for x in cpu_times)), flush=True)
