@@ -50,7 +50,9 @@
 #include "batch.hpp"
 #include "capi/handle.hpp"
 #include "check/checker.hpp"
+#include "check/column_checker.hpp"
 #include "check/livelinkface.hpp"
+#include "check/livelinkface_columns.hpp"
 #include "check/utf8.hpp"
 #include "core/error.hpp"
 #include "junit.hpp"
@@ -95,6 +97,8 @@ struct Take {
     std::vector<ChannelData> channels;
     std::vector<std::string> notes;
     json extra = json::object();  // per-kind facts for the report
+    // A .csv take read into columns: its channels hold names only, the keys are here.
+    std::shared_ptr<const mien::TakeColumns> columns;
 };
 
 struct InputResult {
@@ -130,6 +134,14 @@ Timings timings;
 
 // ---- Live Link Face CSV -------------------------------------------------------------------
 
+// The facts of a .csv take every report gives, from the reader's counts.
+void add_csv_facts(Take& take, size_t rows, size_t untracked) {
+    take.extra["rows"] = rows;
+    take.extra["untracked_rows"] = untracked;
+    if (untracked > 0) take.notes.push_back(fmt::format("{} rows without tracking (BlendShapeCount 0) skipped", untracked));
+}
+
+// A .csv take as the engine's checker takes it: every channel's keys as times and values.
 Take load_csv(const std::string& path, double fps) {
     mien::LiveLinkTake llf;
     try {
@@ -143,18 +155,41 @@ Take load_csv(const std::string& path, double fps) {
     for (size_t c = 0; c < llf.channels.size(); ++c) {
         ChannelData ch;
         ch.name = llf.channels[c];
-        ch.value_min = 0;
-        ch.value_max = 1;
-        ch.neutral = 0;
         ch.times = llf.frames;
         ch.values = std::move(llf.values[c]);
         take.channels.push_back(std::move(ch));
     }
-    take.extra["rows"] = llf.rows;
-    take.extra["untracked_rows"] = llf.untracked;
-    if (llf.untracked > 0)
-        take.notes.push_back(fmt::format("{} rows without tracking (BlendShapeCount 0) skipped", llf.untracked));
+    add_csv_facts(take, llf.rows, llf.untracked);
     return take;
+}
+
+// A .csv take as columns (check/take_columns.hpp), or, when the fast reader does not take the
+// file, as load_csv reads it (which says what is wrong with it).
+Take load_csv_columns(const std::string& path, double fps) {
+    std::optional<mien::TakeColumns> columns = mien::read_livelinkface_columns(path, fps);
+    if (!columns) return load_csv(path, fps);
+    Take take;
+    take.kind = "csv";
+    take.fps = fps;
+    for (const std::string& name : columns->channels) {
+        ChannelData ch;
+        ch.name = name;
+        take.channels.push_back(std::move(ch));
+    }
+    add_csv_facts(take, columns->rows, columns->untracked);
+    take.columns = std::make_shared<const mien::TakeColumns>(std::move(*columns));
+    return take;
+}
+
+// The keys of a take in columns given to its channels, for the engine's checker.
+void expand_columns(Take& take) {
+    if (!take.columns) return;
+    for (size_t c = 0; c < take.channels.size(); ++c) {
+        const std::vector<float>& values = take.columns->values[c];
+        take.channels[c].times = take.columns->frames;
+        take.channels[c].values.assign(values.begin(), values.end());
+    }
+    take.columns.reset();
 }
 
 // ---- .blend through Blender -----------------------------------------------------------------
@@ -598,6 +633,7 @@ struct CheckSettings {
     std::optional<fs::path> expressions;  // the expression library (folder or file), if any
     bool allow_empty = false;             // an empty requirement set is not an error
     bool slider_check = true;             // report keys outside their slider range
+    bool columns = true;                  // check .csv takes on columns where they can be
     // A speech timing track and its mapping: the cues the animation must show.
     std::string lipsync_track, lipsync_map;
     std::optional<double> lipsync_start;  // the frame of the track's 0 s (default: the time origin)
@@ -622,11 +658,14 @@ std::optional<fs::path> default_expressions() {
 double time_step_for(const Take& take) {
     bool integral = true;
     double closest = std::numeric_limits<double>::infinity();
-    for (const auto& ch : take.channels)
-        for (size_t i = 0; i < ch.times.size(); ++i) {
-            integral = integral && ch.times[i] == std::floor(ch.times[i]);
-            if (i > 0 && ch.times[i] > ch.times[i - 1]) closest = std::min(closest, ch.times[i] - ch.times[i - 1]);
+    auto scan = [&](const std::vector<double>& times) {
+        for (size_t i = 0; i < times.size(); ++i) {
+            integral = integral && times[i] == std::floor(times[i]);
+            if (i > 0 && times[i] > times[i - 1]) closest = std::min(closest, times[i] - times[i - 1]);
         }
+    };
+    if (take.columns) scan(take.columns->frames);  // every channel's key times
+    for (const auto& ch : take.channels) scan(ch.times);
     return integral ? 1.0 : std::min(1e-3, closest / 4);
 }
 
@@ -654,7 +693,9 @@ json check_lipsync(mien_model* model, const CheckSettings& settings) {
     return json::parse(out);
 }
 
-json check_take(const Take& take, const CheckSettings& settings, size_t& keys, bool last) {
+// A model in checking mode with the take's channels and the expression library (loaded while
+// the model is empty, where it is cheap); no keys yet.
+ModelPtr make_model(const Take& take, const CheckSettings& settings, std::vector<mien_channel_id>& ids) {
     mien_model_options options;
     mien_model_options_default(&options);
     options.fps = take.fps;
@@ -663,9 +704,7 @@ json check_take(const Take& take, const CheckSettings& settings, size_t& keys, b
     expect(mien_model_create(&options, &raw), "cannot create a model");
     ModelPtr model(raw);
     expect(mien_check_mode(model.get(), 1), "cannot enter checking mode");
-    keys = 0;
-    std::vector<mien_channel_id> ids;
-    // Channels and the expression library first, while the model is empty.
+    ids.clear();
     for (const auto& ch : take.channels) {
         mien_channel_id id = 0;
         expect(mien_channel_add(model.get(), ch.name.c_str(), ch.value_min, ch.value_max, ch.neutral, &id),
@@ -676,19 +715,14 @@ json check_take(const Take& take, const CheckSettings& settings, size_t& keys, b
         expect(mien_expressions_load(model.get(), settings.expressions->string().c_str()),
                fmt::format("cannot load the expression library {}", settings.expressions->string()));
     timings.mark("channels");
-    // Then the keys, and the requirements after them, so that local requirements find the keys
-    // they name.
-    for (size_t c = 0; c < take.channels.size(); ++c) {
-        const auto& ch = take.channels[c];
-        if (ch.times.size() > static_cast<size_t>(std::numeric_limits<int32_t>::max()))
-            throw InputError(fmt::format("channel '{}' has more keys than the engine takes", ch.name));
-        if (mien_channel_set_cps(model.get(), ids[c], ch.times.data(), ch.values.data(),
-                                 static_cast<int32_t>(ch.times.size()), nullptr) != MIEN_OK)
-            throw InputError(mien_last_error());
-        keys += ch.times.size();
-    }
-    // Seconds in requirements count from a take's first row (frame 1). A scene's are counted as
-    // the add-on counts them when the same files are loaded in Blender (from frame 0).
+    return model;
+}
+
+// The requirement files loaded into the model (after its keys, if it has any, so that local
+// requirements find the keys they name). Seconds in requirements count from a take's first row
+// (frame 1); a scene's are counted as the add-on counts them when the same files are loaded in
+// Blender (from frame 0).
+void load_requirement_files(mien_model* model, const Take& take, const CheckSettings& settings) {
     if (take.kind == "csv") model->requirements->time_origin = 1;
     for (const auto& file : settings.requirement_files) {
         std::ifstream in(file, std::ios::binary);
@@ -705,7 +739,12 @@ json check_take(const Take& take, const CheckSettings& settings, size_t& keys, b
             throw InputError(fmt::format("bad requirements: {}", message));
         }
     }
-    timings.mark("keys set, requirements loaded (templates expanded)");
+}
+
+// What the loaded requirements ask of the check: the largest allowed gap and the take's gaps
+// (key_times: every key time of the take). Refuses an empty requirement set.
+mien::CheckOptions check_options_for(const mien_model* model, const Take& take, const CheckSettings& settings,
+                                     std::vector<double> key_times) {
     mien::CheckOptions check_options;
     check_options.slider_range = settings.slider_check;
     size_t requirements = 0;
@@ -725,11 +764,87 @@ json check_take(const Take& take, const CheckSettings& settings, size_t& keys, b
     // A take's rows are samples: a long stretch without them is tracking lost. A scene's keys
     // are placed by an animator, so a .blend is only checked for gaps when a file asks.
     if (take.kind == "csv" && !std::isfinite(check_options.max_gap)) check_options.max_gap = kDefaultTakeMaxGapSeconds * take.fps;
-    if (std::isfinite(check_options.max_gap)) {
-        std::vector<double> times;
-        for (const auto& ch : take.channels) times.insert(times.end(), ch.times.begin(), ch.times.end());
-        check_options.gaps = find_gaps(std::move(times), check_options.max_gap);
+    if (std::isfinite(check_options.max_gap)) check_options.gaps = find_gaps(std::move(key_times), check_options.max_gap);
+    return check_options;
+}
+
+// The take's check as the report holds it. `constraints` (checked on columns): per
+// requirement slot, the constraints its template made, which the key-less model cannot count.
+json check_result(const mien::CheckReport& report, const mien::CheckOptions& check_options, const Take& take,
+                  mien_model* model, const CheckSettings& settings, const std::vector<size_t>* constraints) {
+    json result = json::parse(mien::report_json(report, take.fps));
+    if (std::isfinite(check_options.max_gap)) result["max_gap"] = check_options.max_gap;
+    const char* requirement_list = nullptr;
+    expect(mien_requirements_json(model, &requirement_list), "cannot list the requirements");
+    result["requirements"] = json::parse(requirement_list)["requirements"];
+    if (constraints)
+        for (json& r : result["requirements"]) r["constraints"] = constraints->at(r["id"].get<size_t>());
+    result["slider_check"] = settings.slider_check;
+    if (!settings.lipsync_track.empty()) result["lipsync"] = check_lipsync(model, settings);
+    timings.mark("checked");
+    return result;
+}
+
+// The model of the last input is left to the end of the process (see kFreeLastModel).
+void release_model(ModelPtr& model, bool last) {
+    if (last && !kFreeLastModel) {
+        (void)model.release();  // reclaimed when the process exits, right after the report
+        return;
     }
+    model.reset();
+    timings.mark("model freed");
+}
+
+// A take in columns checked without keys in the model (check/column_checker.hpp); nothing when
+// its requirements need the keys in the model (local requirements: loading them fails without
+// the keys; templates over chosen keys), and the engine checks it.
+std::optional<json> check_take_on_columns(const Take& take, const CheckSettings& settings, size_t& keys, bool last) {
+    std::vector<mien_channel_id> ids;
+    ModelPtr model = make_model(take, settings, ids);
+    try {
+        load_requirement_files(model.get(), take, settings);
+    } catch (const InputError& e) {
+        timings.mark(fmt::format("requirements need the keys in the model ({}); checking on the engine's model",
+                                 escape_invalid_utf8(e.what())));
+        return std::nullopt;
+    }
+    const mien::TakeColumns& columns = *take.columns;
+    if (std::string why = mien::column_check_unsupported(model->model, columns); !why.empty()) {
+        timings.mark(fmt::format("{}; checking on the engine's model", why));
+        return std::nullopt;
+    }
+    timings.mark("requirements loaded (no keys in the model)");
+    const mien::CheckOptions check_options = check_options_for(model.get(), take, settings, columns.frames);
+    const mien::ColumnCheck check = mien::check_columns(model->model, columns, check_options);
+    keys = columns.key_count();
+    timings.mark("checked on columns");
+    json result = check_result(check.report, check_options, take, model.get(), settings, &check.constraints);
+    release_model(model, last);
+    return result;
+}
+
+json check_take(Take& take, const CheckSettings& settings, size_t& keys, bool last) {
+    if (take.columns) {
+        if (std::optional<json> result = check_take_on_columns(take, settings, keys, last)) return std::move(*result);
+        expand_columns(take);
+    }
+    std::vector<mien_channel_id> ids;
+    ModelPtr model = make_model(take, settings, ids);
+    keys = 0;
+    for (size_t c = 0; c < take.channels.size(); ++c) {
+        const auto& ch = take.channels[c];
+        if (ch.times.size() > static_cast<size_t>(std::numeric_limits<int32_t>::max()))
+            throw InputError(fmt::format("channel '{}' has more keys than the engine takes", ch.name));
+        if (mien_channel_set_cps(model.get(), ids[c], ch.times.data(), ch.values.data(),
+                                 static_cast<int32_t>(ch.times.size()), nullptr) != MIEN_OK)
+            throw InputError(mien_last_error());
+        keys += ch.times.size();
+    }
+    load_requirement_files(model.get(), take, settings);
+    timings.mark("keys set, requirements loaded (templates expanded)");
+    std::vector<double> times;
+    for (const auto& ch : take.channels) times.insert(times.end(), ch.times.begin(), ch.times.end());
+    const mien::CheckOptions check_options = check_options_for(model.get(), take, settings, std::move(times));
     // Between keys: Bezier segments evaluated exactly by the engine, the rest from Blender's samples.
     std::vector<mien_check_curve> curves;
     for (size_t c = 0; c < take.channels.size(); ++c) {
@@ -744,20 +859,8 @@ json check_take(const Take& take, const CheckSettings& settings, size_t& keys, b
     expect(mien_check_curves(model.get(), curves.data(), static_cast<int32_t>(curves.size())),
            fmt::format("the curves between keys of {}", take.object.empty() ? "the take" : "object '" + take.object + "'"));
     mien::CheckReport report = mien::check_model(model->model, model->check.get(), check_options);
-    json result = json::parse(mien::report_json(report, take.fps));
-    if (std::isfinite(check_options.max_gap)) result["max_gap"] = check_options.max_gap;
-    const char* requirement_list = nullptr;
-    expect(mien_requirements_json(model.get(), &requirement_list), "cannot list the requirements");
-    result["requirements"] = json::parse(requirement_list)["requirements"];
-    result["slider_check"] = settings.slider_check;
-    if (!settings.lipsync_track.empty()) result["lipsync"] = check_lipsync(model.get(), settings);
-    timings.mark("checked");
-    if (last && !kFreeLastModel) {
-        (void)model.release();  // reclaimed when the process exits, right after the report
-        return result;
-    }
-    model.reset();
-    timings.mark("model freed");
+    json result = check_result(report, check_options, take, model.get(), settings, nullptr);
+    release_model(model, last);
     return result;
 }
 
@@ -950,7 +1053,10 @@ void check_input(InputResult& r, const InputSettings& settings, bool last) {
         if (!fs::exists(r.path, ec)) throw InputError("cannot read it: no such file");
         if (!fs::is_regular_file(r.path, ec)) throw InputError("cannot read it: not a regular file");
         if (r.kind == "csv") {
-            r.take = load_csv(r.path, settings.fps.value_or(30.0));
+            // Lip-sync cues are checked on the engine's model with the keys.
+            const bool columns = settings.check.columns && settings.check.lipsync_track.empty();
+            const double fps = settings.fps.value_or(30.0);
+            r.take = columns ? load_csv_columns(r.path, fps) : load_csv(r.path, fps);
             timings.mark("read " + r.path);
             if (settings.object) r.take.notes.push_back("--object applies to .blend inputs; a .csv take is one face");
         } else {
@@ -1068,6 +1174,12 @@ int mien_check_main(int argc, char** argv) {
                  "accept requirement files that define no requirement (by default an empty set is an error)");
     app.add_flag("--no-slider-check", no_slider_check,
                  "do not report keys outside their slider range unless a requirement asks for it");
+    std::string checker = "auto";
+    app.add_option("--checker", checker,
+                   "how .csv takes are checked: auto (on columns, with the engine's model where a requirement "
+                   "needs it) or engine (always on the engine's model, as .blend scenes are; slower, for "
+                   "comparison)")
+        ->check(CLI::IsMember({"auto", "engine"}));
     app.add_flag("--all", all, "list every violation in the summary, not the first 5 per requirement");
     app.add_flag("--timings", timings.on, "print how long each phase took (stderr)");
     mien::tools::BatchOptions batch;
@@ -1124,6 +1236,7 @@ int mien_check_main(int argc, char** argv) {
     }
     settings.requirement_files = requirement_files;
     settings.slider_check = !no_slider_check;
+    settings.columns = checker != "engine";
     if (expressions_option) {
         std::error_code ec;
         if (!fs::exists(*expressions_option, ec)) {

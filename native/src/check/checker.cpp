@@ -16,11 +16,10 @@ const char* to_string(ViolationKind kind) {
     return "constraint";
 }
 
-std::string measure_of(const Model& model, const Constraint& c) {
-    auto kind = [&](int i) { return model.var(c.vars[static_cast<size_t>(i)]).kind; };
-    auto both = [&](int a, int b, VarKind k) { return kind(a) == k && kind(b) == k; };
-    switch (c.kind) {
-        case ConstraintKind::Range: return kind(0) == VarKind::Value ? "value" : "time";
+std::string measure_of(ConstraintKind kind, const VarKind* slots) {
+    auto both = [&](int a, int b, VarKind k) { return slots[a] == k && slots[b] == k; };
+    switch (kind) {
+        case ConstraintKind::Range: return slots[0] == VarKind::Value ? "value" : "time";
         case ConstraintKind::Difference:
             if (both(0, 1, VarKind::Value)) return "value difference";
             if (both(0, 1, VarKind::Time)) return "time difference";
@@ -35,12 +34,18 @@ std::string measure_of(const Model& model, const Constraint& c) {
     return "value";
 }
 
+std::string measure_of(const Model& model, const Constraint& c) {
+    VarKind slots[4] = {VarKind::Value, VarKind::Value, VarKind::Value, VarKind::Value};
+    for (int i = 0; i < c.arity; ++i) slots[i] = model.var(c.vars[static_cast<size_t>(i)]).kind;
+    return measure_of(c.kind, slots);
+}
+
 namespace {
 
 // Relative to max(1, |bound|). Checked data comes from Blender and Live Link Face, which store
 // times and values as 32-bit floats (about 7 significant digits): a difference of two such
 // numbers is off by up to ~1e-7, so a tighter tolerance reports the storage, not the animation.
-constexpr double kTolerance = 1e-6;
+constexpr double kTolerance = kCheckTolerance;
 
 bool outside(Interval allowed, double v, double* excess) {
     double lo_tol = kTolerance * std::max(1.0, std::isfinite(allowed.lo) ? std::fabs(allowed.lo) : 1.0);
@@ -60,30 +65,6 @@ bool outside(Interval allowed, double v, double* excess) {
     return false;
 }
 
-void fill_requirement(const Model& model, RequirementId id, Violation& v) {
-    const RequirementInfo& info = model.requirement(id).info;
-    v.requirement = id;
-    v.name = info.name;
-    v.source = to_string(info.source);
-    v.set = info.set;
-    v.scope = to_string(info.scope);
-    v.origin = info.origin;
-    v.line = info.line;
-}
-
-void fill_slider(const Channel& ch, Violation& v) {
-    v.requirement = -1;
-    v.name = kSliderRangeName;
-    v.source = to_string(Source::Physical);
-    v.set = "";
-    v.scope = to_string(Scope::Channel);
-    v.constraint = "slider";
-    v.measure = "value";
-    v.origin = "";
-    v.line = 0;
-    v.allowed = {ch.value_min, ch.value_max};
-}
-
 // A constraint over values and times of CPs on both sides of a gap measures a rate across it.
 bool rate_across_gap(const Model& model, const Constraint& c, const std::vector<TakeGap>& gaps) {
     if (gaps.empty()) return false;
@@ -96,10 +77,7 @@ bool rate_across_gap(const Model& model, const Constraint& c, const std::vector<
         first = std::min(first, t);
         last = std::max(last, t);
     }
-    if (!has_time || !has_value) return false;
-    // Gaps are in time order: the first one ending after `first` is the only candidate.
-    auto it = std::lower_bound(gaps.begin(), gaps.end(), first, [](const TakeGap& g, double t) { return g.to <= t; });
-    return it != gaps.end() && it->from >= first && it->to <= last;
+    return has_time && has_value && spans_gap(gaps, first, last);
 }
 
 void check_constraints(const Model& model, const CheckOptions& options, CheckReport& report) {
@@ -282,6 +260,37 @@ nlohmann::ordered_json number_or_null(double x) {
 
 }  // namespace
 
+void fill_requirement(const Model& model, RequirementId id, Violation& v) {
+    const RequirementInfo& info = model.requirement(id).info;
+    v.requirement = id;
+    v.name = info.name;
+    v.source = to_string(info.source);
+    v.set = info.set;
+    v.scope = to_string(info.scope);
+    v.origin = info.origin;
+    v.line = info.line;
+}
+
+bool spans_gap(const std::vector<TakeGap>& gaps, double first, double last) {
+    if (gaps.empty()) return false;
+    // Gaps are in time order: the first one ending after `first` is the only candidate.
+    auto it = std::lower_bound(gaps.begin(), gaps.end(), first, [](const TakeGap& g, double t) { return g.to <= t; });
+    return it != gaps.end() && it->from >= first && it->to <= last;
+}
+
+void fill_slider(const Channel& ch, Violation& v) {
+    v.requirement = -1;
+    v.name = kSliderRangeName;
+    v.source = to_string(Source::Physical);
+    v.set = "";
+    v.scope = to_string(Scope::Channel);
+    v.constraint = "slider";
+    v.measure = "value";
+    v.origin = "";
+    v.line = 0;
+    v.allowed = {ch.value_min, ch.value_max};
+}
+
 void check_gaps(const CheckOptions& options, CheckReport& report) {
     for (const TakeGap& g : options.gaps) {
         Violation v;
@@ -300,15 +309,8 @@ void check_gaps(const CheckOptions& options, CheckReport& report) {
     }
 }
 
-CheckReport check_model(const Model& model, const CheckState* state, const CheckOptions& options) {
-    CheckReport report;
-    check_constraints(model, options, report);
-    if (options.slider_range) check_slider(model, report);
-    if (state) check_samples(model, *state, report);
-    check_gaps(options, report);
-    // By frame, then requirement, then channel; the remaining keys only make the order
-    // independent of constraint ids (which depend on the editing history).
-    std::stable_sort(report.violations.begin(), report.violations.end(), [](const Violation& a, const Violation& b) {
+void sort_violations(std::vector<Violation>& violations) {
+    std::stable_sort(violations.begin(), violations.end(), [](const Violation& a, const Violation& b) {
         double fa = a.frames.empty() ? -kInf : a.frames.front();
         double fb = b.frames.empty() ? -kInf : b.frames.front();
         if (fa != fb) return fa < fb;
@@ -319,6 +321,17 @@ CheckReport check_model(const Model& model, const CheckState* state, const Check
         if (a.constraint != b.constraint) return a.constraint < b.constraint;
         return false;
     });
+}
+
+CheckReport check_model(const Model& model, const CheckState* state, const CheckOptions& options) {
+    CheckReport report;
+    check_constraints(model, options, report);
+    if (options.slider_range) check_slider(model, report);
+    if (state) check_samples(model, *state, report);
+    check_gaps(options, report);
+    // By frame, then requirement, then channel; the remaining keys only make the order
+    // independent of constraint ids (which depend on the editing history).
+    sort_violations(report.violations);
     return report;
 }
 

@@ -79,6 +79,23 @@ CheckReport check_model(const Model& model, const CheckState* state, const Check
 // "value", "time", "value difference", "time difference", "value ratio", "speed" (value change
 // per frame), "duration ratio", "expression".
 std::string measure_of(const Model& model, const Constraint& c);
+// The same from a constraint kind and the kinds of its variables, slot by slot.
+std::string measure_of(ConstraintKind kind, const VarKind* slots);
+
+// The tolerance of every check (relative to max(1, |bound|)); see checker.cpp.
+inline constexpr double kCheckTolerance = 1e-6;
+
+// The requirement's name, source, set, scope and origin copied into a record.
+void fill_requirement(const Model& model, RequirementId id, Violation& v);
+// The slider-range fields of a record of channel `ch` (its range and names).
+void fill_slider(const Channel& ch, Violation& v);
+// Whether a gap lies within [first, last] (gaps in time order): a constraint over times and
+// values of CPs there measures a rate across it.
+bool spans_gap(const std::vector<TakeGap>& gaps, double first, double last);
+// One record per gap of `options` appended to the report.
+void check_gaps(const CheckOptions& options, CheckReport& report);
+// The report's order: by frame, then requirement, then channel (stable).
+void sort_violations(std::vector<Violation>& violations);
 
 // The report as the JSON documented at mien_check_json; each record also names the unit of
 // its measured value and bounds ("frames", "per frame", "" for values), and speeds carry

@@ -41,29 +41,32 @@ void split(std::string_view line, std::vector<std::string_view>& out) {
     }
 }
 
-std::string_view trim(std::string_view s) {
+std::string_view trim(std::string_view s) { return trim_livelinkface_field(s); }
+
+}  // namespace
+
+std::string_view trim_livelinkface_field(std::string_view s) {
     while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
     while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
     return s;
 }
 
-bool parse_double(std::string_view s, double& out) {
-    s = trim(s);
+bool parse_livelinkface_number(std::string_view s, double& out) {
+    s = trim_livelinkface_field(s);
     if (s.empty()) return false;
     if (s.front() == '+') s.remove_prefix(1);
     auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
     return ec == std::errc() && ptr == s.data() + s.size() && std::isfinite(out);
 }
 
-bool parse_uint(std::string_view s, long& out) {
+bool parse_livelinkface_count(std::string_view s, long& out) {
     if (s.empty() || s.size() > 9) return false;
     auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
     return ec == std::errc() && ptr == s.data() + s.size() && out >= 0;
 }
 
-// HH:MM:SS:FF[.fff] at 60 fps -> seconds.
-bool parse_timecode(std::string_view s, double& seconds) {
-    s = trim(s);
+bool parse_livelinkface_timecode(std::string_view s, double& seconds) {
+    s = trim_livelinkface_field(s);
     std::array<std::string_view, 4> parts;
     for (int i = 0; i < 3; ++i) {
         size_t colon = s.find(':');
@@ -73,7 +76,9 @@ bool parse_timecode(std::string_view s, double& seconds) {
     }
     parts[3] = s;
     long h = 0, m = 0, sec = 0;
-    if (!parse_uint(parts[0], h) || !parse_uint(parts[1], m) || !parse_uint(parts[2], sec)) return false;
+    if (!parse_livelinkface_count(parts[0], h) || !parse_livelinkface_count(parts[1], m) ||
+        !parse_livelinkface_count(parts[2], sec))
+        return false;
     if (m >= 60 || sec >= 60) return false;
     double ff = 0;
     std::string_view f = parts[3];
@@ -85,12 +90,38 @@ bool parse_timecode(std::string_view s, double& seconds) {
     return true;
 }
 
-}  // namespace
-
 bool livelinkface_is_rotation_column(std::string_view name) {
     for (std::string_view r : kRotationColumns)
         if (r == name) return true;
     return false;
+}
+
+LiveLinkHeader parse_livelinkface_header(std::string_view line, const std::string& origin) {
+    LiveLinkHeader header;
+    std::vector<std::string_view> fields;
+    split(line, fields);
+    if (fields.size() < 3 || trim(fields[0]) != "Timecode" || trim(fields[1]) != "BlendShapeCount")
+        parse_error(origin, 1,
+                    fmt::format("not a Live Link Face take: the header must start with "
+                                "'Timecode,BlendShapeCount,' and name the blendshapes, found '{}'",
+                                line.substr(0, 60)));
+    header.columns = fields.size();
+    std::unordered_set<std::string_view> seen;
+    for (size_t i = 2; i < header.columns; ++i) {
+        std::string_view name = trim(fields[i]);
+        if (name.empty()) parse_error(origin, 1, fmt::format("column {} has no name", i + 1));
+        if (size_t bad = first_invalid_utf8(name); bad != std::string_view::npos)
+            parse_error(origin, 1, fmt::format("the name of column {}, '{}', is not UTF-8 (byte {} is 0x{:02X}; bytes that "
+                                               "are not UTF-8 are shown as \\xNN)",
+                                               i + 1, escape_invalid_utf8(name), bad + 1,
+                                               static_cast<unsigned char>(name[bad])));
+        if (!seen.insert(name).second) parse_error(origin, 1, fmt::format("column '{}' appears twice", name));
+        if (livelinkface_is_rotation_column(name)) continue;
+        header.blend_columns.push_back(i);
+        header.channels.emplace_back(name);
+    }
+    if (header.channels.empty()) parse_error(origin, 1, "the header names no blendshape column");
+    return header;
 }
 
 LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& origin, double fps) {
@@ -124,29 +155,10 @@ LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& or
     std::string_view line;
     if (!next_line(line) || trim(line).empty())
         parse_error(origin, 1, "empty file: expected the Live Link Face header 'Timecode,BlendShapeCount,...'");
-    split(line, fields);
-    if (fields.size() < 3 || trim(fields[0]) != "Timecode" || trim(fields[1]) != "BlendShapeCount")
-        parse_error(origin, 1,
-                    fmt::format("not a Live Link Face take: the header must start with "
-                                "'Timecode,BlendShapeCount,' and name the blendshapes, found '{}'",
-                                line.substr(0, 60)));
-    const size_t columns = fields.size();
-    std::vector<size_t> blend_columns;  // field index of each channel
-    std::unordered_set<std::string_view> seen;
-    for (size_t i = 2; i < columns; ++i) {
-        std::string_view name = trim(fields[i]);
-        if (name.empty()) parse_error(origin, 1, fmt::format("column {} has no name", i + 1));
-        if (size_t bad = first_invalid_utf8(name); bad != std::string_view::npos)
-            parse_error(origin, 1, fmt::format("the name of column {}, '{}', is not UTF-8 (byte {} is 0x{:02X}; bytes that "
-                                               "are not UTF-8 are shown as \\xNN)",
-                                               i + 1, escape_invalid_utf8(name), bad + 1,
-                                               static_cast<unsigned char>(name[bad])));
-        if (!seen.insert(name).second) parse_error(origin, 1, fmt::format("column '{}' appears twice", name));
-        if (livelinkface_is_rotation_column(name)) continue;
-        blend_columns.push_back(i);
-        take.channels.emplace_back(name);
-    }
-    if (take.channels.empty()) parse_error(origin, 1, "the header names no blendshape column");
+    const LiveLinkHeader header = parse_livelinkface_header(line, origin);
+    const size_t columns = header.columns;
+    const std::vector<size_t>& blend_columns = header.blend_columns;
+    take.channels = header.channels;
     take.values.resize(take.channels.size());
 
     double t0 = 0, previous_t = 0;
@@ -160,11 +172,11 @@ LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& or
         if (fields.size() < 2)
             parse_error(origin, line_no, fmt::format("expected {} comma-separated fields, found 1", columns));
         double t = 0;
-        if (!parse_timecode(fields[0], t))
+        if (!parse_livelinkface_timecode(fields[0], t))
             parse_error(origin, line_no,
                         fmt::format("bad timecode '{}' (expected HH:MM:SS:FF.fff at 60 fps)", trim(fields[0])));
         long count = 0;
-        if (!parse_uint(trim(fields[1]), count))
+        if (!parse_livelinkface_count(trim(fields[1]), count))
             parse_error(origin, line_no, fmt::format("bad BlendShapeCount '{}' (expected a whole number)", trim(fields[1])));
         if (count == 0) {
             ++take.untracked;  // tracking lost: no values
@@ -187,7 +199,7 @@ LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& or
         for (size_t k = 0; k < blend_columns.size(); ++k) {
             double v = 0;
             std::string_view field = fields[blend_columns[k]];
-            if (!parse_double(field, v))
+            if (!parse_livelinkface_number(field, v))
                 parse_error(origin, line_no,
                             fmt::format("column {} ({}): '{}' is not a number", blend_columns[k] + 1, take.channels[k],
                                         trim(field)));

@@ -37,6 +37,24 @@ inline constexpr double kLiveLinkTimecodeFps = 60.0;
 LiveLinkTake read_livelinkface_csv(const std::string& path, double fps = 30.0);
 LiveLinkTake parse_livelinkface_csv(std::string_view text, const std::string& origin, double fps = 30.0);
 
+// The header line: its number of columns, the blendshape columns' names and field indices.
+// Throws MIEN_ERROR_PARSE ("origin:1: what is wrong") as the reader does.
+struct LiveLinkHeader {
+    size_t columns = 0;
+    std::vector<std::string> channels;
+    std::vector<size_t> blend_columns;  // field index of each channel
+};
+LiveLinkHeader parse_livelinkface_header(std::string_view line, const std::string& origin);
+
+// The reader's fields, shared with the column reader (livelinkface_columns.hpp) so that both read
+// identical numbers: a timecode HH:MM:SS:FF[.fff] at 60 fps in seconds; a BlendShapeCount (a
+// whole number of at most 9 digits); a value (finite, an optional '+', blanks around it).
+bool parse_livelinkface_timecode(std::string_view field, double& seconds);
+bool parse_livelinkface_count(std::string_view field, long& out);
+bool parse_livelinkface_number(std::string_view field, double& out);
+// A field without the blanks around it (and a carriage return at its end).
+std::string_view trim_livelinkface_field(std::string_view field);
+
 // True for the non-blendshape columns (head and eye rotations).
 bool livelinkface_is_rotation_column(std::string_view name);
 
