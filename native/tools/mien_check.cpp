@@ -126,7 +126,9 @@ struct Timings {
         if (!on) return;
         std::lock_guard lock(mutex);
         auto now = std::chrono::steady_clock::now();
-        if (on) fmt::print(stderr, "mien-check: {:8.3f} s  {}\n", std::chrono::duration<double>(now - last).count(), what);
+        if (on)
+            fmt::print(stderr, "mien-check: {:8.3f} s  {}\n", std::chrono::duration<double>(now - last).count(),
+                       escape_invalid_utf8(what));
         last = now;
     }
 };
@@ -804,8 +806,8 @@ std::optional<json> check_take_on_columns(const Take& take, const CheckSettings&
     try {
         load_requirement_files(model.get(), take, settings);
     } catch (const InputError& e) {
-        timings.mark(fmt::format("requirements need the keys in the model ({}); checking on the engine's model",
-                                 escape_invalid_utf8(e.what())));
+        timings.mark(fmt::format("the requirements cannot be loaded without the keys ({}); checking on the engine's model",
+                                 e.what()));
         return std::nullopt;
     }
     const mien::TakeColumns& columns = *take.columns;

@@ -32,3 +32,11 @@ foreach(label ${MIEN_BPY_LABELS})
     LABELS "check;blender;bpy;${label}"
     TIMEOUT 600)
 endforeach()
+
+# The two checkers of .csv takes (on columns, the default, and --checker engine) compared run by
+# run on every .csv command test and every example requirement file.
+add_test(NAME check.mien_check.ColumnCheckerTests
+         COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/tests/check/test_column_check.py)
+set_tests_properties(check.mien_check.ColumnCheckerTests PROPERTIES
+  ENVIRONMENT "MIEN_CHECK=$<TARGET_FILE:mien-check>;MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR};MIEN_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared;MIEN_BUILD_DIR=${CMAKE_BINARY_DIR};MIEN_CMAKE=${CMAKE_COMMAND}"
+  LABELS "check;blender" TIMEOUT 900)

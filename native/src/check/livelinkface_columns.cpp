@@ -141,23 +141,15 @@ bool read_rows(std::string_view text, size_t pos, const LiveLinkHeader& header, 
     return !take.frames.empty();
 }
 
-}  // namespace
-
-std::optional<TakeColumns> read_livelinkface_columns(const std::string& path, double fps) {
-#ifdef _WIN32
-    (void)path;
-    (void)fps;
-    return std::nullopt;  // the full reader serves
-#else
+// The whole text; `release(offset)`: the text before `offset` is read.
+std::optional<TakeColumns> parse_columns(std::string_view text, double fps, const std::function<void(size_t)>& release) {
     if (!(fps > 0) || !std::isfinite(fps)) return std::nullopt;
-    MappedFile file(path);
-    if (!file.ok()) return std::nullopt;
-    std::string_view text = file.text();
     size_t pos = 0;
     if (text.size() >= 3 && std::memcmp(text.data(), "\xEF\xBB\xBF", 3) == 0) pos = 3;
     if (text.size() >= pos + 2 && (std::memcmp(text.data() + pos, "\xFF\xFE", 2) == 0 ||
                                    std::memcmp(text.data() + pos, "\xFE\xFF", 2) == 0))
         return std::nullopt;
+    if (pos >= text.size()) return std::nullopt;
     const void* nl = std::memchr(text.data() + pos, '\n', text.size() - pos);
     const size_t end = nl ? static_cast<size_t>(static_cast<const char*>(nl) - text.data()) : text.size();
     std::string_view line = text.substr(pos, end - pos);
@@ -167,23 +159,39 @@ std::optional<TakeColumns> read_livelinkface_columns(const std::string& path, do
     TakeColumns take;
     LiveLinkHeader header;
     try {
-        header = parse_livelinkface_header(line, path);
+        header = parse_livelinkface_header(line, "");
     } catch (const Error&) {
         return std::nullopt;
     }
     take.channels = header.channels;
     take.values.resize(take.channels.size());
     // Room for the rows the file's size suggests (the first row's length as the typical one).
-    const void* nl2 = end < text.size() ? std::memchr(text.data() + end + 1, '\n', text.size() - end - 1) : nullptr;
+    const void* nl2 = end + 1 < text.size() ? std::memchr(text.data() + end + 1, '\n', text.size() - end - 1) : nullptr;
     const size_t first_row = nl2 ? static_cast<size_t>(static_cast<const char*>(nl2) - text.data()) - end : 0;
     if (first_row > 8) {
         const size_t estimate = (text.size() - end) / first_row + 16;
         take.frames.reserve(estimate);
         for (auto& column : take.values) column.reserve(estimate);
     }
-    if (!read_rows(text, end + 1, header, fps, take, [&](size_t offset) { file.release_before(offset); }))
-        return std::nullopt;
+    if (!read_rows(text, end + 1, header, fps, take, release)) return std::nullopt;
     return take;
+}
+
+}  // namespace
+
+std::optional<TakeColumns> parse_livelinkface_columns(std::string_view text, double fps) {
+    return parse_columns(text, fps, [](size_t) {});
+}
+
+std::optional<TakeColumns> read_livelinkface_columns(const std::string& path, double fps) {
+#ifdef _WIN32
+    (void)path;
+    (void)fps;
+    return std::nullopt;  // the full reader serves
+#else
+    MappedFile file(path);
+    if (!file.ok()) return std::nullopt;
+    return parse_columns(file.text(), fps, [&](size_t offset) { file.release_before(offset); });
 #endif
 }
 

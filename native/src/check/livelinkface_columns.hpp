@@ -11,11 +11,14 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "check/take_columns.hpp"
 
 namespace mien {
 
 std::optional<TakeColumns> read_livelinkface_columns(const std::string& path, double fps = 30.0);
+// The same on a file's text.
+std::optional<TakeColumns> parse_livelinkface_columns(std::string_view text, double fps = 30.0);
 
 }  // namespace mien
