@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -51,10 +52,47 @@ std::string_view trim_livelinkface_field(std::string_view s) {
     return s;
 }
 
+namespace {
+
+// Decimals as Live Link Face writes them ("0.1234567", "-0.05"), parsed without the general
+// algorithm: at most 15 digits, no exponent, so that the digits are an integer w < 2^53 and
+// the value is w / 10^k with 10^k exact (k <= 22). One IEEE division of two exact doubles is
+// correctly rounded, the value std::from_chars gives (Clinger's fast path). False, with `out`
+// untouched, for anything else.
+bool parse_plain_decimal(std::string_view s, double& out) {
+    static constexpr double kPowers[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                         1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+    size_t i = 0;
+    const bool negative = !s.empty() && s[0] == '-';
+    if (negative) ++i;
+    uint64_t w = 0;
+    int digits = 0, before = 0, after = -1;  // after: digits after the point, -1 without one
+    for (; i < s.size(); ++i) {
+        const char c = s[i];
+        if (c >= '0' && c <= '9') {
+            w = w * 10 + static_cast<uint64_t>(c - '0');
+            if (++digits > 15) return false;
+            if (after >= 0) ++after;
+            else ++before;
+        } else if (c == '.' && after < 0) {
+            after = 0;
+        } else {
+            return false;
+        }
+    }
+    if (before == 0 || after == 0) return false;  // ".5", "5.", "-": the general parser decides
+    const double value = static_cast<double>(w) / kPowers[after < 0 ? 0 : after];
+    out = negative ? -value : value;
+    return true;
+}
+
+}  // namespace
+
 bool parse_livelinkface_number(std::string_view s, double& out) {
     s = trim_livelinkface_field(s);
     if (s.empty()) return false;
     if (s.front() == '+') s.remove_prefix(1);
+    if (parse_plain_decimal(s, out)) return true;
     auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
     return ec == std::errc() && ptr == s.data() + s.size() && std::isfinite(out);
 }
