@@ -10,8 +10,9 @@
 # minimum wall time are printed, with user+sys CPU time and the peak resident memory. With
 # OLD_MIEN_CHECK the .csv cases run the two binaries alternately (old, new, old, new, ...) in
 # one series, so that the machine's drift hits both alike. $MIEN_BENCH_SIZES (default "1 10")
-# lists the synthetic sizes; add 100 where the machine has the memory (about 1 KB per key
-# today: 100x is 10 M keys). The capture's .blend is timed with mien-check's short Blender
+# lists the synthetic sizes; add 100 where the machine has the memory for the old binary
+# (checked on the engine's model, about 0.5 KB per key: 100x is 10 M keys, 5 GB; on columns
+# about 6 B per key). The capture's .blend is timed with mien-check's short Blender
 # start (the default) and with a usual one (MIEN_BLENDER_FULL_START=1). Needs python3 and, for
 # the .blend cases, Blender ($MIEN_BLENDER or blender); MIEN_BENCH_NO_BLEND=1 leaves them out.
 # Data: $MIEN_SHARED_DIR (default: ../shared beside the source tree), requirements:
