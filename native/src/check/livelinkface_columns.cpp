@@ -1,5 +1,6 @@
 #include "check/livelinkface_columns.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <functional>
