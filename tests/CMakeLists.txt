@@ -115,4 +115,11 @@ if(MIEN_SYSTEM_PYTHON)
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/oracle)
   set_tests_properties(oracle.drags PROPERTIES LABELS "oracle" TIMEOUT 600
     ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>")
+  # Every requirement kind, time and value drags, every blocking policy, against an
+  # enumeration of small models' grids (tests/oracle/brute.py).
+  add_test(NAME oracle.brute_force
+    COMMAND ${MIEN_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/oracle/test_brute.py
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/oracle)
+  set_tests_properties(oracle.brute_force PROPERTIES LABELS "oracle" TIMEOUT 300
+    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>")
 endif()

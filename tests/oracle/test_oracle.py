@@ -2,18 +2,9 @@
 engine guarantees is asserted; the script prints the same counts for more drags."""
 import os
 
-import pytest
-
 import oracle
 
-LIBRARY = os.environ.get("MIEN_LIBRARY")
 DRAGS = int(os.environ.get("MIEN_ORACLE_DRAGS", "1500"))
-
-
-@pytest.fixture(scope="module")
-def engine():
-    assert LIBRARY, "MIEN_LIBRARY names the libmien to test"
-    return oracle.load_engine(LIBRARY)
 
 
 def common_guarantees(c, ex):
