@@ -122,4 +122,9 @@ if(MIEN_SYSTEM_PYTHON)
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/oracle)
   set_tests_properties(oracle.brute_force PROPERTIES LABELS "oracle" TIMEOUT 300
     ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>")
+  add_test(NAME oracle.dead_end_duration_ratio
+    COMMAND ${MIEN_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/oracle/test_dead_end.py
+    WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/oracle)
+  set_tests_properties(oracle.dead_end_duration_ratio PROPERTIES LABELS "oracle" TIMEOUT 300
+    ENVIRONMENT "MIEN_LIBRARY=$<TARGET_FILE:mien>")
 endif()

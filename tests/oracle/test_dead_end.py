@@ -1,0 +1,51 @@
+"""A drag the engine once refused although a repair exists: one duration-ratio requirement,
+8 keys on 3 channels, nothing blocked, the mouthSmileRight key at frame 55 dragged to frame
+20. Moving mouthSmileLeft's keys to -16 and -15 and mouthSmileRight's to 16, 18, 19 and 20 is a
+repair; the model is rebuilt from that description (the ratio binds the dragged key, the second
+mouthSmileLeft key and the jawOpen keys, and that repair meets it)."""
+LEFT = [(0.0, 0.7158), (20.0, 0.6344)]
+RIGHT = [(34.0, 0.6592), (38.0, 0.704), (53.0, 0.5964), (55.0, 0.214)]
+JAW = [(51.0, 0.486), (60.0, 0.056)]
+# (mouthSmileLeft@20 - mouthSmileRight@55) / (jawOpen@60 - jawOpen@51) as made: -35 / 9
+RATIO = (-35.0 / 9.0, -35.0 / 9.0 + 0.1)
+
+
+def build(engine):
+    m = engine.Model()  # the default grids and time domain (frames -1e6 .. 1e6)
+    cps = {}
+    for name, keys in (("mouthSmileLeft", LEFT), ("mouthSmileRight", RIGHT), ("jawOpen", JAW)):
+        ch = cps[name] = m.channel_add(name, 0.0, 1.0, 0.0)
+        ids = m.channel_set_cps(ch, [t for t, _v in keys], [v for _t, v in keys])
+        cps.update({(name, t): cp for (t, _v), cp in zip(keys, ids)})
+    ratio_keys = [cps["mouthSmileRight", 55.0], cps["mouthSmileLeft", 20.0], cps["jawOpen", 51.0], cps["jawOpen", 60.0]]
+    m.local_add("duration", engine.LOCAL_DURATION_RATIO, ratio_keys, *RATIO,
+                flags=engine.BLOCK_KEEP_TIMING | engine.BLOCK_KEEP_VALUES, window=0.0)
+    return m, cps
+
+
+def test_the_reported_repair_meets_the_requirement(engine):
+    m, cps = build(engine)
+    try:
+        for name, keys, times in (("mouthSmileLeft", LEFT, [-16.0, -15.0]),
+                                  ("mouthSmileRight", RIGHT, [16.0, 18.0, 19.0, 20.0])):
+            m.channel_set_cps(cps[name], times, [v for _t, v in keys])
+        assert m.check()["violations"] == []
+    finally:
+        m.close()
+
+
+def test_the_drag_is_repaired(engine):
+    m, cps = build(engine)
+    try:
+        grabbed = cps["mouthSmileRight", 55.0]
+        edit = m.drag_begin([grabbed], 0, 24.0)  # nothing blocked
+        try:
+            edit.update([20.0], [0.214], 0)
+            changes = edit.changes()
+            assert changes[grabbed] == (20.0, 0.214)
+            edit.commit()
+        finally:
+            edit.cancel()
+        assert m.check()["violations"] == []
+    finally:
+        m.close()
