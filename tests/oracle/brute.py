@@ -498,6 +498,9 @@ def one_key(engine, m, rng, policy, drags):
             edit.cancel()
         return
     drags.note("drags")
+    for kind in kinds:  # what the drags covered
+        drags.note("kind_" + kind)
+    drags.note("policy_" + policy)
     linear = kinds <= set(LINEAR_KINDS)
     edit = begin(engine, m, [cp], flags, window, drags, label)
     if edit is None:
@@ -516,6 +519,7 @@ def one_key(engine, m, rng, policy, drags):
                 drags.note("band_wider_linear" if linear else "band_wider", (label, name, got, want))
         # the drag's coordinate: the time (the value kept) or the value (the time kept)
         coordinate = rng.choice(("time", "value"))
+        drags.note("drags_in_" + coordinate)
         line = [p for p in feasible if (p[1] == v0 if coordinate == "time" else p[0] == t0)]
         along = (lambda p: p[0]) if coordinate == "time" else (lambda p: p[1])
         position = (lambda s: (s, v0)) if coordinate == "time" else (lambda s: (t0, s))

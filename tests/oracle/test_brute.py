@@ -13,6 +13,10 @@ def test_every_kind_and_policy_against_the_enumeration(engine):
     c, ex = d.counts, d.examples
     print(dict(c))
     assert c["drags"] == DRAGS and c["pairs"] > DRAGS // 2
+    # every kind, every policy, drags in time and in value
+    assert all(c["kind_" + k] > 0 for k in brute.KINDS), [k for k in brute.KINDS if not c["kind_" + k]]
+    assert all(c["policy_" + p] > 0 for p in brute.policies(engine)), dict(c)
+    assert c["drags_in_time"] > DRAGS // 4 and c["drags_in_value"] > DRAGS // 4
     assert c["oracle_too_big"] <= 0.02 * c["drags"]  # the enumeration answered nearly all
     assert c["accepted_invalid"] == 0, ex["accepted_invalid"][:5]
     assert c["oracle_missed"] == 0, ex["oracle_missed"][:5]
