@@ -1,8 +1,9 @@
-"""A drag the engine once refused although a repair exists: one duration-ratio requirement,
-8 keys on 3 channels, nothing blocked, the mouthSmileRight key at frame 55 dragged to frame
-20. Moving mouthSmileLeft's keys to -16 and -15 and mouthSmileRight's to 16, 18, 19 and 20 is a
-repair; the model is rebuilt from that description (the ratio binds the dragged key, the second
-mouthSmileLeft key and the jawOpen keys, and that repair meets it)."""
+"""A drag whose repair needs free times far from where they are: one duration-ratio
+requirement, 8 keys on 3 channels, nothing blocked, the mouthSmileRight key at frame 55 dragged
+to frame 20. Moving mouthSmileLeft's keys to -16 and -15 and mouthSmileRight's to 16, 18, 19 and
+20 is a repair (the ratio binds the dragged key, the second mouthSmileLeft key and the jawOpen
+keys), so the drag must not be refused. With the key times held, no repair exists: the search
+has to free them."""
 LEFT = [(0.0, 0.7158), (20.0, 0.6344)]
 RIGHT = [(34.0, 0.6592), (38.0, 0.704), (53.0, 0.5964), (55.0, 0.214)]
 JAW = [(51.0, 0.486), (60.0, 0.056)]
@@ -47,5 +48,18 @@ def test_the_drag_is_repaired(engine):
         finally:
             edit.cancel()
         assert m.check()["violations"] == []
+    finally:
+        m.close()
+
+
+def test_with_the_times_held_there_is_no_repair(engine):
+    m, cps = build(engine)
+    try:
+        edit = m.drag_begin([cps["mouthSmileRight", 55.0]], engine.BLOCK_KEEP_TIMING, 24.0)
+        try:
+            time_min, _tmax, _vmin, _vmax = edit.feasible()[0]
+            assert time_min > 53.0  # the key before it stays at 53
+        finally:
+            edit.cancel()
     finally:
         m.close()
