@@ -23,7 +23,7 @@ if "bpy" in locals():
     for _m in ("engine", "compat", "curves", "keydiff", "persistence", "inserts", "enforcement",
                "session", "sessions", "checking", "local_constraints", "handlers", "props", "ops",
                "ui", "overlay", "lipsync", "lipsync_ops", "lipsync_ui", "lipsync_overlay",
-               "selection", "selection_ops"):
+               "selection", "selection_profiles", "selection_ops"):
         if _m in locals():
             importlib.reload(locals()[_m])
 

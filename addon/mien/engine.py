@@ -201,6 +201,7 @@ PASTE_PLAIN = 1 << 2
 SCALE_VALUE_AROUND_NEUTRAL = 1 << 0
 SCALE_FIT = 1 << 1
 SCALE_STOP_AT_BOUNDARY = 1 << 2
+REPEAT_REPLACE_KEYS = 1 << 0
 
 
 class PasteOptions(ctypes.Structure):
@@ -222,9 +223,12 @@ _SIGNATURES.update({
                                        _pd]),
     "mien_selection_scale_range": (c_int32, [_P, _pi64, c_int32, POINTER(Scale),
                                              POINTER(BlockingPolicy), c_double, _pd]),
+    "mien_selection_scale_preview": (c_int32, [_P, _pi64, c_int32, POINTER(Scale),
+                                               POINTER(BlockingPolicy), _pd]),
+    "mien_selection_scale_preview_end": (c_int32, [_P, c_int32]),
     "mien_expression_repeat": (c_int32, [_P, c_char_p, c_double, c_double, c_double, c_double,
-                                         c_int32, c_uint64, c_double, POINTER(BlockingPolicy),
-                                         POINTER(c_char_p)]),
+                                         c_int32, c_uint64, c_double, c_uint32,
+                                         POINTER(BlockingPolicy), POINTER(c_char_p)]),
 })
 
 _lib = None
@@ -639,15 +643,20 @@ class Model:
         pol = policy_struct(policy_flags, window)
         return self._out_json("mien_selection_paste", text.encode(), byref(opts), byref(pol))
 
+    def _scaled(self, function, cps, factors, flags, policy_flags, window):
+        spec = Scale(*factors, int(flags))
+        pol = policy_struct(policy_flags, window)
+        reached = c_double(0.0)
+        self._check(function, getattr(self._lib, function)(
+            self._h, _i64(cps), len(cps), byref(spec), byref(pol), byref(reached)))
+        return reached.value
+
     def selection_scale(self, cps, time_factor=1.0, time_pivot=0.0, value_factor=1.0,
                         value_pivot=0.0, flags=0, policy_flags=BLOCK_LOCAL, window=24.0):
         """Returns the fraction of the way to the factors that was made (1 = all)."""
-        spec = Scale(time_factor, time_pivot, value_factor, value_pivot, int(flags))
-        pol = policy_struct(policy_flags, window)
-        reached = c_double(0.0)
-        self._check("mien_selection_scale", self._lib.mien_selection_scale(
-            self._h, _i64(cps), len(cps), byref(spec), byref(pol), byref(reached)))
-        return reached.value
+        return self._scaled("mien_selection_scale", cps,
+                            (time_factor, time_pivot, value_factor, value_pivot),
+                            flags, policy_flags, window)
 
     def selection_scale_range(self, cps, time_pivot=0.0, value_pivot=0.0, flags=0, limit=16.0,
                               policy_flags=BLOCK_LOCAL, window=24.0):
@@ -659,14 +668,29 @@ class Model:
             self._h, _i64(cps), len(cps), byref(spec), byref(pol), float(limit), out))
         return tuple(out)
 
+    def selection_scale_preview(self, cps, time_factor=1.0, time_pivot=0.0, value_factor=1.0,
+                                value_pivot=0.0, flags=0, policy_flags=BLOCK_LOCAL, window=24.0):
+        """Scale from the state before the first preview, up to the boundary; the change stays
+        open until selection_scale_preview_end. Returns the fraction of the way made."""
+        return self._scaled("mien_selection_scale_preview", cps,
+                            (time_factor, time_pivot, value_factor, value_pivot),
+                            flags, policy_flags, window)
+
+    def selection_scale_preview_end(self, keep):
+        """Keep the open preview, or take it back exactly."""
+        self._check("mien_selection_scale_preview_end",
+                    self._lib.mien_selection_scale_preview_end(self._h, 1 if keep else 0))
+
     def expression_repeat(self, name, start, end, min_interval, max_interval,
                           choice=CHOICE_DEFAULT, seed=0, intensity=1.0, flags=BLOCK_LOCAL,
-                          window=24.0):
-        """Returns {"actions", "spacing", "starts"}."""
+                          window=24.0, replace_keys=False):
+        """Returns {"actions", "spacing", "starts"}. replace_keys: each occurrence replaces the
+        keys of its channels within its span."""
         pol = policy_struct(flags, window)
         return self._out_json("mien_expression_repeat", name.encode(), float(start), float(end),
                               float(min_interval), float(max_interval), int(choice), int(seed),
-                              float(intensity), byref(pol))
+                              float(intensity), REPEAT_REPLACE_KEYS if replace_keys else 0,
+                              byref(pol))
 
 
 class Edit:

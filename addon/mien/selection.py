@@ -75,6 +75,25 @@ def paste_summary(result):
     return text
 
 
+def profile_table(rows):
+    """{channel: (min, neutral, max)} from (channel, min, neutral, max) rows."""
+    return {name: (float(lo), float(mid), float(hi)) for name, lo, mid, hi in rows}
+
+
+def with_source_profiles(clip, table):
+    """The clip (mien_selection_copy's dict) with the profiles of the channels in `table`
+    replaced, so a paste elsewhere maps from them."""
+    for ch in clip.get("channels", []):
+        if ch.get("name") in table:
+            ch["min"], ch["neutral"], ch["max"] = table[ch["name"]]
+    return clip
+
+
+def paste_profiles(table):
+    """mien_selection_paste's profiles for the target channels in `table` (None: none)."""
+    return {"target": {name: list(p) for name, p in table.items()}} if table else None
+
+
 def time_pivot(kind, times, current_frame):
     """Where a time scale is centred: 'FIRST' key, 'CURRENT' frame or the selection's 'CENTER'."""
     if kind == 'CURRENT' or not times:

@@ -8,7 +8,7 @@ preferences choose whether Ctrl+C and Ctrl+V there are Mien's or Blender's own."
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
 
-from . import engine, selection, sessions
+from . import engine, selection, selection_profiles, sessions
 from .ops import _after_model_change, _conflict_text, _remember_conflict, _session_or_report
 from .ui import _SessionPanel, _dopesheet_variant
 
@@ -63,7 +63,9 @@ class MIEN_OT_copy_keys(_OnSession, bpy.types.Operator):
             self.report({'ERROR'}, "Select the keys to copy first")
             return {'CANCELLED'}
         try:
-            clip = s.model.selection_copy(cps)
+            clip = selection.with_source_profiles(
+                s.model.selection_copy(cps),
+                selection_profiles.overrides(sessions.target_object(context)))
             path = _clipboard(context)
             source = "%s (%s)" % (s.object_name, bpy.data.filepath or "unsaved")
             selection.write_clip(path, clip, source)
@@ -106,10 +108,11 @@ class MIEN_OT_paste_keys(_OnSession, bpy.types.Operator):
             (0 if self.keep_actions else engine.PASTE_PLAIN) | \
             (engine.PASTE_PAIR_IN_ORDER if self.pair_in_order else 0)
         pflags, window = s.policy()
+        overrides = selection_profiles.overrides(sessions.target_object(context))
         try:
             result = s.model.selection_paste(
                 text, float(context.scene.frame_current), self.duration, flags,
-                _selected_channels(s), None, pflags, window)
+                _selected_channels(s), selection.paste_profiles(overrides), pflags, window)
         except engine.MienError as e:
             return _refused(self, context, "Cannot paste", e)
         _after_model_change(s)
@@ -186,6 +189,9 @@ class MIEN_OT_scale_keys(_OnSession, bpy.types.Operator):
                                                         pflags, window)
         except engine.MienError as e:
             return _refused(self, context, "Cannot scale", e)
+        self._session, self._cps, self._pivot = s, cps, pivot
+        self._saved = [ch.good for ch in s.channels]  # what Esc puts back, handles and all
+        self._previewing = False
         self._start_x, self._axis = event.mouse_x, 'TIME'
         self.time_factor = self.value_factor = 1.0
         self._show(context, 1.0, False)
@@ -198,23 +204,63 @@ class MIEN_OT_scale_keys(_OnSession, bpy.types.Operator):
             text = selection.modal_header(self._axis.lower(), factor, lo, hi, held)
             context.area.header_text_set(text)
 
+    def _preview(self):
+        """The keys where the factors put them, from the state before the operator."""
+        s = self._session
+        pflags, window = s.policy()
+        self._previewing = True
+        s.model.selection_scale_preview(self._cps, self.time_factor, self._pivot,
+                                        self.value_factor, self.pivot_value, self._flags(),
+                                        pflags, window)
+        s.sync_all_from_model()
+        sessions.tag_redraw()
+
+    def _end(self, context, keep):
+        if context.area:
+            context.area.header_text_set(None)
+        s = self._session
+        if self._previewing:
+            s.model.selection_scale_preview_end(keep)
+        if keep:
+            _after_model_change(s)
+            return {'FINISHED'}
+        for i, ch in enumerate(s.channels):
+            if ch.good is not self._saved[i]:
+                ch.good = self._saved[i]
+                s.rewrite_from_good(i)
+        sessions.tag_redraw()
+        return {'CANCELLED'}
+
     def modal(self, context, event):
+        try:
+            return self._modal(context, event)
+        except engine.MienError as e:
+            self._previewing = False  # a failed preview left the model as before it
+            self._end(context, False)
+            return _refused(self, context, "Cannot scale", e)
+
+    def _modal(self, context, event):
         if event.type in {'T', 'V'} and event.value == 'PRESS':
             self._axis = 'TIME' if event.type == 'T' else 'VALUE'
             self.time_factor = self.value_factor = 1.0
+            self._preview()
+            self._show(context, 1.0, False)
         elif event.type == 'MOUSEMOVE':
             lo, hi = self._range[0:2] if self._axis == 'TIME' else self._range[2:4]
             factor, held = selection.modal_factor(self._start_x, event.mouse_x, lo, hi)
             setattr(self, "time_factor" if self._axis == 'TIME' else "value_factor", factor)
+            self._preview()
             self._show(context, factor, held)
         elif event.type in {'LEFTMOUSE', 'RET', 'NUMPAD_ENTER'} and event.value == 'PRESS':
-            if context.area:
-                context.area.header_text_set(None)
-            return self.execute(context)
+            if not self._previewing:
+                self._preview()
+            n = len(self._cps)
+            result = self._end(context, True)
+            self.report({'INFO'}, "Scaled %d keys by x%.3f (time), x%.3f (value)" % (
+                n, self.time_factor, self.value_factor))
+            return result
         elif event.type in {'RIGHTMOUSE', 'ESC'} and event.value == 'PRESS':
-            if context.area:
-                context.area.header_text_set(None)
-            return {'CANCELLED'}
+            return self._end(context, False)
         return {'RUNNING_MODAL'}
 
 
@@ -229,6 +275,10 @@ class MIEN_OT_repeat_expression(_OnSession, bpy.types.Operator):
     min_interval: FloatProperty(name="Min Interval (s)", default=2.0, min=0.01)
     max_interval: FloatProperty(name="Max Interval (s)", default=6.0, min=0.01)
     random: BoolProperty(name="Random Intervals", default=True)
+    replace_keys: BoolProperty(
+        name="Replace Keys", default=True,
+        description="Each occurrence replaces the keys of its channels within its span (a capture "
+                    "keyed on every frame); otherwise a key in the way refuses the repetition")
 
     def invoke(self, context, event):
         self.frame_start, self.frame_end = context.scene.frame_start, context.scene.frame_end
@@ -248,7 +298,8 @@ class MIEN_OT_repeat_expression(_OnSession, bpy.types.Operator):
         try:
             result = s.model.expression_repeat(props.expression, self.frame_start, self.frame_end,
                                                self.min_interval * fps, self.max_interval * fps,
-                                               choice, props.seed, props.intensity, pflags, window)
+                                               choice, props.seed, props.intensity, pflags, window,
+                                               replace_keys=self.replace_keys)
         except engine.MienError as e:
             return _refused(self, context, "Cannot repeat %s" % props.expression, e)
         _after_model_change(s)
@@ -283,6 +334,7 @@ class MIEN_PT_selection(_SessionPanel, bpy.types.Panel):
         row.operator("mien.paste_keys", icon='PASTEDOWN')
         layout.operator("mien.scale_keys", icon='FULLSCREEN_ENTER')
         layout.operator("mien.repeat_expression", icon='MOD_ARRAY')
+        selection_profiles.draw(layout.box(), sessions.target_object(context))
 
 
 class MienPreferences(bpy.types.AddonPreferences):
@@ -335,6 +387,7 @@ classes = (MIEN_OT_copy_keys, MIEN_OT_paste_keys, MIEN_OT_scale_keys, MIEN_OT_re
 
 
 def register():
+    selection_profiles.register()
     for c in classes:
         bpy.utils.register_class(c)
     register_keymaps()
@@ -344,3 +397,4 @@ def unregister():
     unregister_keymaps()
     for c in reversed(classes):
         bpy.utils.unregister_class(c)
+    selection_profiles.unregister()

@@ -494,17 +494,36 @@ MIEN_API mien_status mien_selection_scale_range(mien_model *model, const mien_cp
                                                 const mien_scale *scale, const mien_blocking_policy *policy,
                                                 double limit, double *out_range /* 4 */);
 
+/* A live scale for an interactive operator: as mien_selection_scale with
+ * MIEN_SCALE_STOP_AT_BOUNDARY, but every preview starts from the state before the first one (the
+ * previous preview is taken back first), and the change stays open until
+ * mien_selection_scale_preview_end keeps it (keep != 0) or takes it back exactly. Between the two
+ * the model may be read; a failed preview leaves the model as before the first. */
+MIEN_API mien_status mien_selection_scale_preview(mien_model *model, const mien_cp_id *cps, int32_t n,
+                                                  const mien_scale *scale,
+                                                  const mien_blocking_policy *policy,
+                                                  double *out_reached);
+MIEN_API mien_status mien_selection_scale_preview_end(mien_model *model, int32_t keep);
+
+enum {
+    MIEN_REPEAT_REPLACE_KEYS = 1u << 0 /* each occurrence replaces the keys of its channels within
+                                          its span (a capture keyed on every frame); otherwise a
+                                          key where an occurrence's key would go refuses it */
+};
+
 /* Insert an expression repeatedly: occurrences start at `from` and every interval after it
  * while they start before `to` (frames); the intervals are the middle of [min_interval,
  * max_interval] (MIEN_CHOICE_DEFAULT) or seeded random grid points in it (MIEN_CHOICE_RANDOM),
  * each occurrence an action of its own with its own seed. Consecutive occurrences' first keys
  * get a local time-difference requirement [min_interval, max_interval] ("<name> spacing #a-#b").
+ * flags: MIEN_REPEAT_*; keys of another expression action in an occurrence's span refuse it.
  * All or nothing: MIEN_ERROR_CONFLICT names the occurrence. out_json (may be NULL):
  * {"actions":[ids], "spacing":[requirement ids], "starts":[frames]}. */
 MIEN_API mien_status mien_expression_repeat(mien_model *model, const char *expression, double from,
                                             double to, double min_interval, double max_interval,
                                             int32_t choice, uint64_t seed, double intensity,
-                                            const mien_blocking_policy *policy, const char **out_json);
+                                            uint32_t flags, const mien_blocking_policy *policy,
+                                            const char **out_json);
 
 #ifdef __cplusplus
 }

@@ -40,6 +40,7 @@ struct mien_model {
     std::string out;                // backing store of returned strings
     std::shared_ptr<mien::RequirementsState> requirements;
     std::shared_ptr<mien::CheckState> check;
+    bool scale_preview = false;  // a mien_selection_scale_preview change is open
 };
 
 struct mien_edit {

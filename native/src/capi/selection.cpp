@@ -267,6 +267,43 @@ mien_status mien_selection_scale(mien_model* model, const mien_cp_id* cps, int32
     });
 }
 
+mien_status mien_selection_scale_preview(mien_model* model, const mien_cp_id* cps, int32_t n, const mien_scale* scale,
+                                         const mien_blocking_policy* policy, double* out_reached) {
+    return guarded([&] {
+        MIEN_REQUIRE(model, "model is NULL");
+        MIEN_REQUIRE(scale, "scale is NULL");
+        if (model->scale_preview) {  // each preview starts from the state before the first
+            model->model.roll_back_change();
+            model->scale_preview = false;
+        }
+        const ScaleSpec spec = scale_of(scale);
+        const BlockingPolicy p = policy_of(policy);
+        const std::vector<CpId> list = cp_list(cps, n);
+        model->model.begin_change();
+        try {
+            double reached = 0;
+            keeping_conflict(model, [&](Conflict& c) { reached = scale_selection(model->model, list, spec, p, true, c); });
+            if (out_reached) *out_reached = reached;
+        } catch (...) {
+            model->model.roll_back_change();
+            throw;
+        }
+        model->scale_preview = true;
+        return MIEN_OK;
+    });
+}
+
+mien_status mien_selection_scale_preview_end(mien_model* model, int32_t keep) {
+    return guarded([&] {
+        MIEN_REQUIRE(model, "model is NULL");
+        MIEN_REQUIRE(model->scale_preview, "no scale preview is open");
+        model->scale_preview = false;
+        if (keep) model->model.keep_change();
+        else model->model.roll_back_change();
+        return MIEN_OK;
+    });
+}
+
 mien_status mien_selection_scale_range(mien_model* model, const mien_cp_id* cps, int32_t n, const mien_scale* scale,
                                        const mien_blocking_policy* policy, double limit, double* out_range) {
     return transactional(model, [&] {
@@ -282,13 +319,15 @@ mien_status mien_selection_scale_range(mien_model* model, const mien_cp_id* cps,
 
 mien_status mien_expression_repeat(mien_model* model, const char* expression, double from, double to,
                                    double min_interval, double max_interval, int32_t choice, uint64_t seed,
-                                   double intensity, const mien_blocking_policy* policy, const char** out) {
+                                   double intensity, uint32_t flags, const mien_blocking_policy* policy,
+                                   const char** out) {
     if (!model || !expression) return guarded([] { fail(MIEN_ERROR_INVALID_ARGUMENT, "null argument"); return MIEN_OK; });
     return transactional(model, [&] {
         MIEN_REQUIRE(choice == MIEN_CHOICE_DEFAULT || choice == MIEN_CHOICE_RANDOM,
                      "choice must be MIEN_CHOICE_DEFAULT or MIEN_CHOICE_RANDOM");
         RepeatSpec spec{expression, from, to, min_interval, max_interval,
-                        choice == MIEN_CHOICE_RANDOM ? Choice::Random : Choice::Default, seed, intensity};
+                        choice == MIEN_CHOICE_RANDOM ? Choice::Random : Choice::Default, seed, intensity,
+                        (flags & MIEN_REPEAT_REPLACE_KEYS) != 0};
         const BlockingPolicy p = policy_of(policy);
         model->model.clear_changed_channels();
         RepeatResult r;

@@ -75,10 +75,10 @@ std::vector<ChannelId> pair_channels(const Model& model, const RequirementsState
     return out;
 }
 
-ChannelProfile target_profile(const Model& model, ChannelId c, const PasteOptions& o) {
+ChannelProfile target_profile(const Model& model, const RequirementsState& state, ChannelId c, const PasteOptions& o) {
     const Channel& ch = model.channel(c);
     auto it = o.target_profiles.find(ch.name);
-    if (it == o.target_profiles.end()) return {ch.value_min, ch.neutral, ch.value_max};
+    if (it == o.target_profiles.end()) return channel_profile(model, state, c);
     const ChannelProfile& p = it->second;
     check_profile(p, ch.name.c_str());
     if (p.min < ch.value_min || p.max > ch.value_max)
@@ -220,6 +220,12 @@ void settle_keeping_or_around(Model& model, const std::vector<CpId>& set, Blocki
     }
 }
 
+ChannelProfile channel_profile(const Model& model, const RequirementsState& state, ChannelId c) {
+    if (auto p = state.file_profile(c)) return *p;
+    const Channel& ch = model.channel(c);
+    return {ch.value_min, ch.neutral, ch.value_max};
+}
+
 Clip copy_selection(const Model& model, const RequirementsState& state, const std::vector<CpId>& cps) {
     if (cps.empty()) fail(MIEN_ERROR_INVALID_ARGUMENT, "nothing is selected: the clip would be empty");
     std::set<CpId> selected;
@@ -232,7 +238,7 @@ Clip copy_selection(const Model& model, const RequirementsState& state, const st
     std::map<CpId, std::pair<int32_t, int32_t>> where;
     for (ChannelId c = 0; c < model.channel_count(); ++c) {
         const Channel& ch = model.channel(c);
-        ClipChannel out{ch.name, {ch.value_min, ch.neutral, ch.value_max}, {}};
+        ClipChannel out{ch.name, channel_profile(model, state, c), {}};
         for (CpId id : ch.cps) {
             if (!selected.count(id)) continue;
             where[id] = {static_cast<int32_t>(clip.channels.size()), static_cast<int32_t>(out.keys.size())};
@@ -270,7 +276,7 @@ PasteResult paste_clip(Model& model, RequirementsState& state, const Clip& clip,
         const ClipChannel& ch = clip.channels[i];
         const ChannelId c = r.channels[i];
         from.push_back(source_profile(ch, o));
-        to.push_back(target_profile(model, c, o));
+        to.push_back(target_profile(model, state, c, o));
         for (const ClipKey& k : ch.keys) {
             const double t = tg.value(tg.nearest_index(start + (k.time - first) * r.time_scale));
             if (!times[i].empty() && t <= times[i].back())

@@ -51,6 +51,10 @@ struct Clip {
     double last_time() const;
 };
 
+// A channel's value profile: a loaded requirement file's [profile.<channel>], else its slider
+// range and neutral.
+ChannelProfile channel_profile(const Model& model, const RequirementsState& state, ChannelId c);
+
 // The selected CPs (any channels, any order; each at most once) with their channels' profiles.
 Clip copy_selection(const Model& model, const RequirementsState& state, const std::vector<CpId>& cps);
 
@@ -66,7 +70,8 @@ struct PasteOptions {
     bool carry_actions = true;    // re-create the clip's expression actions on the pasted keys
     Pairing pairing = Pairing::ByName;
     std::vector<ChannelId> targets;
-    // Profiles that replace the clip's (by clip channel name) or the model's (by target name).
+    // Profiles that replace the clip's (by clip channel name) or the target's (by target name;
+    // otherwise channel_profile()).
     std::map<std::string, ChannelProfile> source_profiles, target_profiles;
 };
 

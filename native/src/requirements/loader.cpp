@@ -525,6 +525,40 @@ void load_one_requirement(Model& model, RequirementsState& state, LoadedText& lo
     for (auto& [i, tm] : out) loaded.requirements.push_back(model.add_requirement(i, std::move(tm)));
 }
 
+// [profile.<channel>] tables: min, neutral and max replace the channel's own (its slider range
+// and rest) for copy and paste; a key left out keeps the channel's.
+void load_profiles(const Model& model, const RequirementsState& state, LoadedText& loaded, const Reader& r,
+                   const toml::node& n) {
+    const toml::table* t = n.as_table();
+    if (!t) r.fail(n, "'profile' must be a table: write each channel's under a [profile.<channel>] header");
+    for (auto&& [key, node] : *t) {
+        const std::string name(key.str());
+        const toml::table* p = node.as_table();
+        if (!p) r.fail(node, fmt::format("profile '{}' must be a table of min, neutral and max", name));
+        r.check_keys(*p, {"min", "neutral", "max"}, "a profile");
+        if (p->empty()) r.fail(pos_of(key), fmt::format("profile '{}' sets none of min, neutral and max", name));
+        ChannelId c = -1;
+        std::string why;
+        if (!state.rig.resolve(model, name, c, why)) r.fail(pos_of(key), why, MIEN_ERROR_NOT_FOUND);
+        const Channel& ch = model.channel(c);
+        ChannelProfile prof{ch.value_min, ch.neutral, ch.value_max};
+        if (const toml::node* x = p->get("min")) prof.min = r.number(*x, "min");
+        if (const toml::node* x = p->get("neutral")) prof.neutral = r.number(*x, "neutral");
+        if (const toml::node* x = p->get("max")) prof.max = r.number(*x, "max");
+        if (!(prof.min <= prof.neutral && prof.neutral <= prof.max && prof.min < prof.max))
+            r.fail(pos_of(key), fmt::format("profile '{}' needs min <= neutral <= max and min < max (min {:g}, neutral "
+                                            "{:g}, max {:g})",
+                                            name, prof.min, prof.neutral, prof.max));
+        if (prof.min < ch.value_min || prof.max > ch.value_max)
+            r.fail(pos_of(key), fmt::format("profile '{}' [{:g}, {:g}] reaches outside channel '{}' [{:g}, {:g}]", name,
+                                            prof.min, prof.max, ch.name, ch.value_min, ch.value_max));
+        for (const auto& other : loaded.profiles)
+            if (other.channel == c)
+                r.fail(pos_of(key), fmt::format("channel '{}' has a profile already (line {})", ch.name, other.line));
+        loaded.profiles.push_back({c, prof, pos_of(key).line});
+    }
+}
+
 }  // namespace
 
 void unload_requirements(Model& model, RequirementsState& state, const std::string& origin) {
@@ -544,7 +578,7 @@ void load_requirements(Model& model, RequirementsState& state, const std::string
                        const std::vector<LocalBinding>* locals) {
     Reader r{origin};
     toml::table doc = r.parse(text);
-    r.check_keys(doc, {"set", "source", "description", "max_gap", "requirement"}, "a requirement file");
+    r.check_keys(doc, {"set", "source", "description", "max_gap", "profile", "requirement"}, "a requirement file");
     std::string file_set = "default";
     if (auto s = r.opt_string(doc, "set")) file_set = *s;
     if (file_set.empty()) r.fail(*doc.get("set"), "the set name must not be empty");
@@ -564,6 +598,7 @@ void load_requirements(Model& model, RequirementsState& state, const std::string
         loaded.max_gap = frames;
         loaded.max_gap_line = pos_of(*n).line;
     }
+    if (const toml::node* n = doc.get("profile")) load_profiles(model, state, loaded, r, *n);
     if (reqs) {
         const toml::array& a = *reqs->as_array();
         if (a.size() > kMaxRequirements) r.fail(*reqs, "too many requirements in one file");
@@ -1187,6 +1222,13 @@ LoadedText* RequirementsState::find_text(const std::string& origin) {
     for (auto& t : texts)
         if (t.origin == origin) return &t;
     return nullptr;
+}
+
+std::optional<ChannelProfile> RequirementsState::file_profile(ChannelId channel) const {
+    for (auto t = texts.rbegin(); t != texts.rend(); ++t)
+        for (const auto& p : t->profiles)
+            if (p.channel == channel) return p.profile;
+    return std::nullopt;
 }
 
 ExpressionAction* RequirementsState::find_action(int64_t id) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include <fmt/format.h>
 
@@ -50,6 +51,34 @@ CpId earliest(const Model& model, const ExpressionAction& a) {
                              [&](CpId x, CpId y) { return model.cp_time(x) < model.cp_time(y); });
 }
 
+// Remove the keys an occurrence at `start` replaces: per channel of the expression, those from
+// its first key's frame to its last's (the action is solved here as insert_action will solve it).
+void make_room(Model& model, RequirementsState& state, const RepeatSpec& s, double start, uint64_t seed) {
+    auto it = state.expressions.find(s.expression);
+    if (it == state.expressions.end()) return;  // insert_action names the missing expression
+    const ExpressionDef& def = it->second;
+    const std::vector<ChannelId> channels = resolve_expression_channels(model, state, def);
+    std::vector<ExtraConstraints> extra;
+    for (const LoadedText& lt : state.texts)
+        for (const ExpressionRule& ru : lt.rules)
+            if (ru.expression == def.name && ru.posed) extra.push_back({&ru.constraints, &lt.origin});
+    const ActionSolution sol = solve_expression(def, model.options(), s.choice, seed, s.intensity, extra);
+    std::map<ChannelId, std::pair<double, double>> spans;
+    for (int i = 0; i < def.cp_count(); ++i) {
+        auto& span = spans.try_emplace(channels[def.channel_of(i)], INFINITY, -INFINITY).first->second;
+        span.first = std::min(span.first, start + sol.times[i]);
+        span.second = std::max(span.second, start + sol.times[i]);
+    }
+    const double half = model.grid(VarKind::Time).step * 0.5;
+    std::vector<CpId> gone;
+    for (const auto& [c, span] : spans)
+        for (CpId id : model.channel(c).cps)
+            if (model.cp_time(id) > span.first - half && model.cp_time(id) < span.second + half) gone.push_back(id);
+    refuse_action_keys(model, gone, "the occurrence");
+    for (CpId id : gone) model.remove_cp(id);
+    for (const auto& entry : spans) model.mark_changed(entry.first);
+}
+
 }  // namespace
 
 uint64_t occurrence_seed(uint64_t seed, uint64_t index) { return splitmix64(seed + index); }
@@ -65,6 +94,7 @@ RepeatResult repeat_expression(Model& model, RequirementsState& state, const Rep
             fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("more than {} occurrences: widen the interval", kMaxOccurrences));
         const std::string what = fmt::format("occurrence {} of '{}' at frame {:g}", k + 1, spec.expression, start);
         try {
+            if (spec.replace_keys) make_room(model, state, spec, start, occurrence_seed(spec.seed, k));
             const int64_t id = insert_action(model, state, spec.expression, start, spec.choice,
                                              occurrence_seed(spec.seed, k), spec.intensity, policy, conflict);
             if (!r.actions.empty()) {

@@ -23,6 +23,9 @@ struct RepeatSpec {
     Choice choice = Choice::Default;  // Default: every interval the middle one; Random: seeded
     uint64_t seed = 0;
     double intensity = 1;
+    // Each occurrence first removes the keys of its channels within its span (per channel, from
+    // its first to its last key there): a capture keyed on every frame makes room for it.
+    bool replace_keys = false;
 };
 
 struct RepeatResult {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/model.hpp"
+#include "core/value_map.hpp"
 #include "requirements/constraint_text.hpp"
 #include "requirements/rig_map.hpp"
 
@@ -74,6 +75,13 @@ struct LoadedText {
     // The file's `max_gap` (frames): the longest stretch a checked take may go without keys.
     std::optional<double> max_gap;
     int max_gap_line = 0;
+    // The file's [profile.<channel>] tables: a channel's value profile for copy and paste.
+    struct Profile {
+        ChannelId channel = -1;
+        ChannelProfile profile;
+        int line = 0;
+    };
+    std::vector<Profile> profiles;
 };
 
 // How a restored text binds its local requirements: to the CPs saved with the state (they
@@ -123,6 +131,8 @@ struct RequirementsState {
     double time_origin = 0;
 
     LoadedText* find_text(const std::string& origin);
+    // The profile a loaded requirement file gives the channel (the file loaded last wins).
+    std::optional<ChannelProfile> file_profile(ChannelId channel) const;
     ExpressionAction* find_action(int64_t id);
     // Forget a requirement that was removed from the model (in texts, actions and locals).
     void forget_requirement(RequirementId id);

@@ -325,7 +325,7 @@ double span_of(mien_model* m, const std::vector<mien_cp_id>& cps) {
 nlohmann::json repeat_blinks(mien_model* m, double from, double to, int32_t choice, uint64_t seed) {
     EXPECT_EQ(mien_expressions_load(m, expressions_dir().c_str()), MIEN_OK) << mien_last_error();
     const char* out = nullptr;
-    EXPECT_EQ(mien_expression_repeat(m, "blink", from, to, 60, 180, choice, seed, 1.0, &kLocal, &out), MIEN_OK)
+    EXPECT_EQ(mien_expression_repeat(m, "blink", from, to, 60, 180, choice, seed, 1.0, 0, &kLocal, &out), MIEN_OK)
         << mien_last_error();
     return nlohmann::json::parse(out ? out : "{}");
 }
@@ -460,14 +460,101 @@ TEST(Repeat, DefaultIntervalsAndBadArguments) {
               nlohmann::json::parse("[10, 130, 250, 370, 490, 610]"));
     const char* out = nullptr;
     const auto before = keys_of(m);
-    EXPECT_EQ(mien_expression_repeat(m, "blink", 0, 100, 50, 40, MIEN_CHOICE_DEFAULT, 0, 1.0, &kLocal, &out),
+    EXPECT_EQ(mien_expression_repeat(m, "blink", 0, 100, 50, 40, MIEN_CHOICE_DEFAULT, 0, 1.0, 0, &kLocal, &out),
               MIEN_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(mien_expression_repeat(m, "nope", 0, 100, 50, 60, MIEN_CHOICE_DEFAULT, 0, 1.0, &kLocal, &out),
+    EXPECT_EQ(mien_expression_repeat(m, "nope", 0, 100, 50, 60, MIEN_CHOICE_DEFAULT, 0, 1.0, 0, &kLocal, &out),
               MIEN_ERROR_NOT_FOUND);
     EXPECT_NE(std::string(mien_last_error()).find("occurrence 1 of 'nope'"), std::string::npos) << mien_last_error();
     // Occurrences on top of blinks already there: refused as a whole.
-    EXPECT_EQ(mien_expression_repeat(m, "blink", 700, 1000, 5, 5, MIEN_CHOICE_DEFAULT, 0, 1.0, &kLocal, &out),
+    EXPECT_EQ(mien_expression_repeat(m, "blink", 700, 1000, 5, 5, MIEN_CHOICE_DEFAULT, 0, 1.0, 0, &kLocal, &out),
               MIEN_ERROR_CONFLICT);
     EXPECT_EQ(keys_of(m), before);
     EXPECT_EQ(m->requirements->actions.size(), 6u);
+}
+
+TEST(Scale, APreviewStartsFromTheStateBeforeItAndEndsExactly) {
+    ModelPtr m(30);
+    auto cps = set_cps(m, "jawOpen", {10, 20, 30}, {0, 0.5, 0.1});
+    set_cps(m, "cheekPuff", {0, 100}, {0.2, 0.3});
+    ASSERT_EQ(mien_requirements_load_string(m, "[[requirement]]\nname = \"gap\"\nconstraint = \"t1 - t0 >= 4f\"\n", "gap.toml"),
+              MIEN_OK);
+    const auto before = keys_of(m);
+    auto preview = [&](double tf, double* reached = nullptr) {
+        mien_scale s{tf, 10, 1, 0, 0};
+        return mien_selection_scale_preview(m, cps.data(), static_cast<int32_t>(cps.size()), &s, &kLocal, reached);
+    };
+    double reached = 0;
+    ASSERT_EQ(preview(2, &reached), MIEN_OK) << mien_last_error();
+    EXPECT_EQ(reached, 1);
+    EXPECT_DOUBLE_EQ(m.model().cp_time(cps[2]), 50);
+    ASSERT_EQ(preview(1.5), MIEN_OK) << mien_last_error();  // from the original, not from x2
+    EXPECT_DOUBLE_EQ(m.model().cp_time(cps[1]), 25);
+    EXPECT_DOUBLE_EQ(m.model().cp_time(cps[2]), 40);
+    ASSERT_EQ(preview(0.1, &reached), MIEN_OK) << mien_last_error();  // 1 frame apart: stops at 4
+    EXPECT_LT(reached, 1);
+    EXPECT_GE(m.model().cp_time(cps[1]) - m.model().cp_time(cps[0]), 4);
+    EXPECT_TRUE(all_satisfied(m.model()));
+    ASSERT_EQ(mien_selection_scale_preview_end(m, 0), MIEN_OK);
+    EXPECT_EQ(keys_of(m), before);
+    EXPECT_EQ(mien_selection_scale_preview_end(m, 0), MIEN_ERROR_INVALID_ARGUMENT);
+    ASSERT_EQ(preview(2), MIEN_OK);
+    ASSERT_EQ(mien_selection_scale_preview_end(m, 1), MIEN_OK);
+    EXPECT_DOUBLE_EQ(m.model().cp_time(cps[2]), 50);
+    EXPECT_EQ(mien_selection_scale_preview(m, cps.data(), 3, nullptr, &kLocal, nullptr), MIEN_ERROR_INVALID_ARGUMENT);
+}
+
+TEST(Repeat, OccurrencesReplaceTheKeysOfACaptureKeyedOnEveryFrame) {
+    ModelPtr m(30);
+    std::vector<double> times, values;
+    for (int f = 0; f <= 400; ++f) times.push_back(f), values.push_back(0.1 + 0.05 * std::sin(f * 0.1));
+    set_cps(m, "eyeBlinkLeft", times, values);
+    set_cps(m, "eyeBlinkRight", times, values);
+    ASSERT_EQ(mien_expressions_load(m, expressions_dir().c_str()), MIEN_OK) << mien_last_error();
+    const auto before = keys_of(m);
+    const char* out = nullptr;
+    EXPECT_EQ(mien_expression_repeat(m, "blink", 20, 380, 60, 180, MIEN_CHOICE_RANDOM, 3, 1.0, 0, &kLocal, &out),
+              MIEN_ERROR_CONFLICT);
+    EXPECT_NE(std::string(mien_last_error()).find("already has a key"), std::string::npos) << mien_last_error();
+    EXPECT_EQ(keys_of(m), before);
+    ASSERT_EQ(mien_expression_repeat(m, "blink", 20, 380, 60, 180, MIEN_CHOICE_RANDOM, 3, 1.0, MIEN_REPEAT_REPLACE_KEYS,
+                                     &kLocal, &out),
+              MIEN_OK)
+        << mien_last_error();
+    const auto r = nlohmann::json::parse(out);
+    ASSERT_GE(r["actions"].size(), 2u);
+    EXPECT_TRUE(all_satisfied(m.model()));
+    // Inside each occurrence's span only its own keys; far from every occurrence the capture.
+    std::set<mien_cp_id> own;
+    std::vector<std::pair<double, double>> spans;
+    for (int64_t id : r["actions"]) {
+        const auto cps = action_cps(m, id);
+        own.insert(cps.begin(), cps.end());
+        double lo = INFINITY, hi = -INFINITY;
+        for (auto cp : cps) lo = std::min(lo, m->model.cp_time(cp)), hi = std::max(hi, m->model.cp_time(cp));
+        spans.emplace_back(lo, hi);
+    }
+    size_t untouched = 0;
+    for (const char* name : {"eyeBlinkLeft", "eyeBlinkRight"}) {
+        for (auto cp : m->model.channel(channel(m, name)).cps) {
+            const double t = m->model.cp_time(cp);
+            bool near = false;
+            for (auto [lo, hi] : spans) {
+                if (t > lo && t < hi) EXPECT_TRUE(own.count(cp)) << name << " keeps a key at " << t;
+                near = near || (t > lo - 30 && t < hi + 30);
+            }
+            if (!near && !own.count(cp)) {
+                EXPECT_DOUBLE_EQ(m->model.cp_value(cp), values[static_cast<size_t>(t)]) << name << " at " << t;
+                ++untouched;
+            }
+        }
+    }
+    EXPECT_GT(untouched, 200u);
+    // Keys of an expression action in the way still refuse it.
+    const auto after = keys_of(m);
+    EXPECT_EQ(mien_expression_repeat(m, "blink", r["starts"][0].get<double>(), r["starts"][0].get<double>(), 60, 180,
+                                     MIEN_CHOICE_DEFAULT, 0, 1.0, MIEN_REPEAT_REPLACE_KEYS, &kLocal, &out),
+              MIEN_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(mien_last_error()).find("belongs to the expression action"), std::string::npos)
+        << mien_last_error();
+    EXPECT_EQ(keys_of(m), after);
 }
