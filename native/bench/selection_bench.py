@@ -2,8 +2,10 @@
 """Copy and paste, scaling and repetition (paper 3.6) on a real take, through the C ABI from
 Python as the add-on calls them: a blink and a smile copied from a small model and pasted into
 the Live Link Face take (52 channels, a key every frame, overwriting the pasted span); a fit
-scale x1.5 of the pasted keys to its boundary; their feasible factor range; blinks repeated
-every 2-6 s over the take's length on an empty 52-channel model. Each figure is the median of
+scale x1.5 of the pasted keys to its boundary; their feasible factor range; one live preview
+of a modal drag of them (the mean of 20, x1.025 to x1.5) and taking the drag back; blinks
+repeated every 2-6 s over the take's length on an empty 52-channel model, and over the take
+itself, each blink replacing the take's eye keys in its span. Each figure is the median of
 `--runs` fresh models (min and max beside it).
 
     /usr/bin/python3 native/bench/selection_bench.py --library build/native/libmien.so
@@ -71,14 +73,24 @@ def main():
     engine = load_engine(args.library)
     names, rows = read_take(TAKE)
     c = clip(engine)
-    figures = {"paste": [], "fit scale": [], "factor range": [], "repeat": []}
+    figures = {"paste": [], "fit scale": [], "factor range": [], "preview": [], "preview end": [],
+               "repeat": [], "repeat on take": []}
     for k in range(args.runs):
         m = take_model(engine, names, rows)
         figures["paste"].append(timed(lambda: m.selection_paste(c, 300 + 100 * k)))
         cps = [cp for ch in m.selection_paste(c, 1200)["channels"] for cp in ch["cps"]]
         flags = engine.SCALE_STOP_AT_BOUNDARY | engine.SCALE_FIT
         figures["factor range"].append(timed(lambda: m.selection_scale_range(cps, 1200.0)))
+        # A modal drag: 20 live previews from x1.025 to x1.5, each from the state before the drag.
+        factors = [1 + 0.025 * i for i in range(1, 21)]
+        drag = timed(lambda: [m.selection_scale_preview(cps, f, 1200.0, 1.0, 0.0, flags) for f in factors])
+        figures["preview"].append(drag / len(factors))
+        figures["preview end"].append(timed(lambda: m.selection_scale_preview_end(False)))
         figures["fit scale"].append(timed(lambda: m.selection_scale(cps, 1.5, 1200.0, 1.0, 0.0, flags)))
+        m.close()
+        m = take_model(engine, names, rows)
+        figures["repeat on take"].append(timed(lambda: m.expression_repeat(
+            "blink", 1, len(rows), 60, 180, engine.CHOICE_RANDOM, k, replace_keys=True)))
         m.close()
         e = engine.Model(fps=30)
         for n in names:

@@ -280,6 +280,7 @@ mien_status mien_selection_scale_preview(mien_model* model, const mien_cp_id* cp
         const BlockingPolicy p = policy_of(policy);
         const std::vector<CpId> list = cp_list(cps, n);
         model->model.begin_change();
+        model->model.clear_changed_channels();
         try {
             double reached = 0;
             keeping_conflict(model, [&](Conflict& c) { reached = scale_selection(model->model, list, spec, p, true, c); });
