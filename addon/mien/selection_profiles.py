@@ -23,10 +23,8 @@ class MIEN_UL_channel_profiles(bpy.types.UIList):
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname,
                   index=0, flt_flag=0):
         row = layout.row(align=True)
-        row.label(text=item.name, icon='SHAPEKEY_DATA')
-        row.prop(item, "minimum", text="")
-        row.prop(item, "neutral", text="")
-        row.prop(item, "maximum", text="")
+        row.label(text=item.name)
+        row.label(text="%.3g / %.3g / %.3g" % (item.minimum, item.neutral, item.maximum))
 
 
 def _shape_keys(obj):
@@ -107,13 +105,19 @@ def overrides(obj):
 def draw(layout, obj):
     if obj is None:
         return
-    layout.label(text="Channel Profiles (min, neutral, max):")
+    layout.label(text="Channel Profiles")
     row = layout.row()
     row.template_list("MIEN_UL_channel_profiles", "", obj, "mien_profiles",
                       obj, "mien_profiles_index", rows=2)
     col = row.column(align=True)
     col.operator("mien.profile_add", icon='ADD', text="")
     col.operator("mien.profile_remove", icon='REMOVE', text="")
+    if 0 <= obj.mien_profiles_index < len(obj.mien_profiles):
+        item = obj.mien_profiles[obj.mien_profiles_index]
+        col = layout.column(align=True)
+        col.prop(item, "minimum")
+        col.prop(item, "neutral")
+        col.prop(item, "maximum")
 
 
 classes = (MienChannelProfile, MIEN_UL_channel_profiles, MIEN_OT_profile_add,
