@@ -161,14 +161,15 @@ MIEN_API mien_status mien_drag_feasible(const mien_edit *edit, double *time_min,
                                         double *value_min, double *value_max, int32_t capacity);
 
 enum {
-    MIEN_DRAG_STOP_AT_BOUNDARY = 1u << 0 /* each grabbed CP stops at the edge of its own band
-                                            (mien_drag_feasible); if the CPs together still have
-                                            no repair there, go as far as possible along the
+    MIEN_DRAG_STOP_AT_BOUNDARY = 1u << 0 /* if the CPs together have no repair where they were
+                                            put (each is always clamped to its own band first,
+                                            mien_drag_feasible), go as far as possible along the
                                             straight line from the start */
 };
 
 /* Move the grabbed CPs to the given positions and repair the rest, always starting from the
- * good state before the drag (so the result depends only on where the keys are). On success
+ * good state before the drag (so the result depends only on where the keys are). Each grabbed
+ * CP is first clamped to its own band (mien_drag_feasible), with or without the flag. On success
  * the edit holds a repaired animation and *out_reached (may be NULL) tells how far along the
  * move it got (1 = all the way). MIEN_ERROR_CONFLICT leaves the edit at its previous result. */
 MIEN_API mien_status mien_drag_update(mien_edit *edit, const double *times, const double *values,
