@@ -36,10 +36,33 @@ void expect_same(const std::string& text, double fps) {
             ASSERT_EQ(static_cast<double>(columns->values[c][i]), take.values[c][i]) << take.channels[c] << " row " << i;
 }
 
+std::string file_text(const std::string& path) {
+    std::string text;
+    if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
+        char buffer[65536];
+        for (size_t n; (n = std::fread(buffer, 1, sizeof buffer, f)) > 0;) text.append(buffer, n);
+        std::fclose(f);
+    }
+    return text;
+}
+
 TEST(LiveLinkFaceColumns, RealCapturesAsTheFullReaderReadsThem) {
     for (const char* name : {"facial.csv", "apfel.csv"}) {
+        const std::string text = file_text(kData + name);
+        ASSERT_FALSE(text.empty()) << name;
         for (double fps : {24.0, 30.0, 60.0}) {
+            // The file reader maps the file where the platform has mmap (not on Windows, where
+            // the full reader serves); the text reader is the same parser everywhere.
+#ifdef _WIN32
+            EXPECT_FALSE(read_livelinkface_columns(kData + name, fps)) << name;
+            const std::optional<TakeColumns> columns = parse_livelinkface_columns(text, fps);
+#else
             const std::optional<TakeColumns> columns = read_livelinkface_columns(kData + name, fps);
+            const std::optional<TakeColumns> parsed = parse_livelinkface_columns(text, fps);
+            ASSERT_TRUE(parsed) << name;
+            ASSERT_TRUE(columns) << name;
+            EXPECT_EQ(parsed->values, columns->values) << name;
+#endif
             const LiveLinkTake take = read_livelinkface_csv(kData + name, fps);
             ASSERT_TRUE(columns) << name;
             EXPECT_EQ(columns->channels, take.channels);
