@@ -4,6 +4,8 @@ to frame 20. Moving mouthSmileLeft's keys to -16 and -15 and mouthSmileRight's t
 20 is a repair (the ratio binds the dragged key, the second mouthSmileLeft key and the jawOpen
 keys), so the drag must not be refused. With the key times held, no repair exists: the search
 has to free them."""
+import pytest
+
 LEFT = [(0.0, 0.7158), (20.0, 0.6344)]
 RIGHT = [(34.0, 0.6592), (38.0, 0.704), (53.0, 0.5964), (55.0, 0.214)]
 JAW = [(51.0, 0.486), (60.0, 0.056)]
@@ -24,42 +26,40 @@ def build(engine):
     return m, cps
 
 
-def test_the_reported_repair_meets_the_requirement(engine):
+@pytest.fixture
+def model(engine):
     m, cps = build(engine)
+    yield m, cps
+    m.close()
+
+
+def test_the_reported_repair_meets_the_requirement(model):
+    m, cps = model
+    for name, keys, times in (("mouthSmileLeft", LEFT, [-16.0, -15.0]),
+                              ("mouthSmileRight", RIGHT, [16.0, 18.0, 19.0, 20.0])):
+        m.channel_set_cps(cps[name], times, [v for _t, v in keys])
+    assert m.check()["violations"] == []
+
+
+def test_the_drag_is_repaired(model):
+    m, cps = model
+    grabbed = cps["mouthSmileRight", 55.0]
+    edit = m.drag_begin([grabbed], 0, 24.0)  # nothing blocked
     try:
-        for name, keys, times in (("mouthSmileLeft", LEFT, [-16.0, -15.0]),
-                                  ("mouthSmileRight", RIGHT, [16.0, 18.0, 19.0, 20.0])):
-            m.channel_set_cps(cps[name], times, [v for _t, v in keys])
-        assert m.check()["violations"] == []
+        edit.update([20.0], [0.214], 0)
+        changes = edit.changes()
+        assert changes[grabbed] == (20.0, 0.214)
+        edit.commit()
     finally:
-        m.close()
+        edit.cancel()
+    assert m.check()["violations"] == []
 
 
-def test_the_drag_is_repaired(engine):
-    m, cps = build(engine)
+def test_with_the_times_held_there_is_no_repair(engine, model):
+    m, cps = model
+    edit = m.drag_begin([cps["mouthSmileRight", 55.0]], engine.BLOCK_KEEP_TIMING, 24.0)
     try:
-        grabbed = cps["mouthSmileRight", 55.0]
-        edit = m.drag_begin([grabbed], 0, 24.0)  # nothing blocked
-        try:
-            edit.update([20.0], [0.214], 0)
-            changes = edit.changes()
-            assert changes[grabbed] == (20.0, 0.214)
-            edit.commit()
-        finally:
-            edit.cancel()
-        assert m.check()["violations"] == []
+        time_min, _tmax, _vmin, _vmax = edit.feasible()[0]
+        assert time_min > 53.0  # the key before it stays at 53
     finally:
-        m.close()
-
-
-def test_with_the_times_held_there_is_no_repair(engine):
-    m, cps = build(engine)
-    try:
-        edit = m.drag_begin([cps["mouthSmileRight", 55.0]], engine.BLOCK_KEEP_TIMING, 24.0)
-        try:
-            time_min, _tmax, _vmin, _vmax = edit.feasible()[0]
-            assert time_min > 53.0  # the key before it stays at 53
-        finally:
-            edit.cancel()
-    finally:
-        m.close()
+        edit.cancel()
