@@ -51,6 +51,7 @@
 #include "capi/handle.hpp"
 #include "check/checker.hpp"
 #include "check/column_checker.hpp"
+#include "check/expression_use.hpp"
 #include "check/livelinkface.hpp"
 #include "check/livelinkface_columns.hpp"
 #include "check/utf8.hpp"
@@ -633,6 +634,7 @@ constexpr bool kFreeLastModel = false;
 struct CheckSettings {
     std::vector<std::string> requirement_files;
     std::optional<fs::path> expressions;  // the expression library (folder or file), if any
+    bool expressions_needed = false;      // a requirement file or the lip-sync mapping names one
     bool allow_empty = false;             // an empty requirement set is not an error
     bool slider_check = true;             // report keys outside their slider range
     bool columns = true;                  // check .csv takes on columns where they can be
@@ -713,7 +715,7 @@ ModelPtr make_model(const Take& take, const CheckSettings& settings, std::vector
                fmt::format("channel '{}'", ch.name));
         ids.push_back(id);
     }
-    if (settings.expressions)
+    if (settings.expressions && settings.expressions_needed)
         expect(mien_expressions_load(model.get(), settings.expressions->string().c_str()),
                fmt::format("cannot load the expression library {}", settings.expressions->string()));
     timings.mark("channels");
@@ -1113,6 +1115,21 @@ static void use_huge_pages(char** argv) {
 }
 #endif
 
+// Huge pages pay where the engine's model is built: for a .blend input, a folder (it may hold
+// one), --checker engine and --lipsync. A .csv take checked on columns allocates little, and
+// re-executing would cost it about a sixth of its time.
+static bool builds_engine_models(int argc, char** argv) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string_view arg = argv[i];
+        if (arg == "--lipsync" || arg.starts_with("--lipsync=") || arg == "--checker=engine") return true;
+        if (arg == "--checker" && i + 1 < argc && std::string_view(argv[i + 1]) == "engine") return true;
+        if (lower_extension(std::string(arg)) == ".blend") return true;
+        std::error_code ec;
+        if (!arg.starts_with("-") && fs::is_directory(fs::path(arg), ec)) return true;
+    }
+    return false;
+}
+
 // Two paths name the same file (an output that would overwrite an input).
 static bool same_file(const std::string& a, const std::string& b) {
     std::error_code ec;
@@ -1250,6 +1267,14 @@ int mien_check_main(int argc, char** argv) {
     } else {
         settings.expressions = default_expressions();
     }
+    // The library is loaded only where it can be used (it costs more than checking a short take).
+    settings.expressions_needed = !settings.lipsync_track.empty();
+    for (const auto& file : requirement_files) {
+        std::ifstream in(file, std::ios::binary);
+        std::ostringstream text;
+        text << in.rdbuf();
+        settings.expressions_needed = settings.expressions_needed || !in || mien::may_name_an_expression(text.str());
+    }
     // The report must not overwrite what is being checked.
     if (!json_path.empty()) {
         std::vector<std::string> read = inputs;
@@ -1329,7 +1354,7 @@ int mien_check_main(int argc, char** argv) {
 #ifndef MIEN_CHECK_NO_MAIN
 int main(int argc, char** argv) {
 #ifdef __GLIBC__
-    use_huge_pages(argv);
+    if (builds_engine_models(argc, argv)) use_huge_pages(argv);
     // A take builds a few hundred thousand variables and constraints in growing vectors; keep
     // freed memory in the heap instead of returning it to the kernel and faulting it back in.
     mallopt(M_MMAP_THRESHOLD, 256 << 20);
