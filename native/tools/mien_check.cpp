@@ -54,6 +54,7 @@
 #include "check/expression_use.hpp"
 #include "check/livelinkface.hpp"
 #include "check/livelinkface_columns.hpp"
+#include "check/local_keys.hpp"
 #include "check/utf8.hpp"
 #include "core/error.hpp"
 #include "junit.hpp"
@@ -697,6 +698,39 @@ json check_lipsync(mien_model* model, const CheckSettings& settings) {
     return json::parse(out);
 }
 
+// A requirement file's text.
+std::string read_requirement_file(const std::string& file) {
+    std::ifstream in(file, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (!in) throw InputError(fmt::format("cannot read requirements file {}", file));
+    return text.str();
+}
+
+// The expression library parsed and prepared once per frame rate and time grid (what preparing
+// an expression depends on), and copied into every model that needs it: a take that falls back
+// to the engine's model, and every take of a batch, reuse what the first model loaded.
+class ExpressionLibraryCache {
+public:
+    void load_into(mien_model* model, const fs::path& path) {
+        const mien::ModelOptions& options = model->model.options();
+        const std::pair<double, double> key{options.fps, options.time_step};
+        std::lock_guard lock(mutex_);
+        if (auto it = loaded_.find(key); it != loaded_.end()) {
+            model->requirements->expressions = it->second;
+            return;
+        }
+        expect(mien_expressions_load(model, path.string().c_str()),
+               fmt::format("cannot load the expression library {}", path.string()));
+        loaded_.emplace(key, model->requirements->expressions);
+    }
+
+private:
+    std::mutex mutex_;
+    std::map<std::pair<double, double>, std::map<std::string, mien::ExpressionDef>> loaded_;
+};
+ExpressionLibraryCache expression_library;
+
 // A model in checking mode with the take's channels and the expression library (loaded while
 // the model is empty, where it is cheap); no keys yet.
 ModelPtr make_model(const Take& take, const CheckSettings& settings, std::vector<mien_channel_id>& ids) {
@@ -715,26 +749,21 @@ ModelPtr make_model(const Take& take, const CheckSettings& settings, std::vector
                fmt::format("channel '{}'", ch.name));
         ids.push_back(id);
     }
-    if (settings.expressions && settings.expressions_needed)
-        expect(mien_expressions_load(model.get(), settings.expressions->string().c_str()),
-               fmt::format("cannot load the expression library {}", settings.expressions->string()));
+    if (settings.expressions && settings.expressions_needed) expression_library.load_into(model.get(), *settings.expressions);
+    // Seconds in requirements count from a take's first row (frame 1); a scene's are counted as
+    // the add-on counts them when the same files are loaded in Blender (from frame 0).
+    if (take.kind == "csv") model->requirements->time_origin = 1;
     timings.mark("channels");
     return model;
 }
 
 // The requirement files loaded into the model (after its keys, if it has any, so that local
-// requirements find the keys they name). Seconds in requirements count from a take's first row
-// (frame 1); a scene's are counted as the add-on counts them when the same files are loaded in
-// Blender (from frame 0).
-void load_requirement_files(mien_model* model, const Take& take, const CheckSettings& settings) {
-    if (take.kind == "csv") model->requirements->time_origin = 1;
+// requirements find the keys they name).
+void load_requirement_files(mien_model* model, const CheckSettings& settings) {
     for (const auto& file : settings.requirement_files) {
-        std::ifstream in(file, std::ios::binary);
-        std::ostringstream text;
-        text << in.rdbuf();
-        if (!in) throw InputError(fmt::format("cannot read requirements file {}", file));
+        const std::string text = read_requirement_file(file);
         try {
-            mien::load_requirements(model->model, *model->requirements, text.str(), file);
+            mien::load_requirements(model->model, *model->requirements, text, file);
         } catch (const mien::Error& e) {
             std::string message = e.what();
             if (message.find(file) == std::string::npos) message = fmt::format("{}: {}", file, message);
@@ -799,27 +828,49 @@ void release_model(ModelPtr& model, bool last) {
     timings.mark("model freed");
 }
 
-// A take in columns checked without keys in the model (check/column_checker.hpp); nothing when
-// its requirements need the keys in the model (local requirements: loading them fails without
-// the keys; templates over chosen keys), and the engine checks it.
+// The keys local requirements name, set in the model (in channel order, so that CP ids follow
+// `named`).
+void set_named_keys(mien_model* model, const std::vector<mien_channel_id>& ids, const mien::TakeColumns& columns,
+                    const std::vector<mien::ColumnKey>& named) {
+    for (size_t first = 0; first < named.size();) {
+        const mien::ChannelId channel = named[first].channel;
+        std::vector<double> times, values;
+        for (; first < named.size() && named[first].channel == channel; ++first) {
+            times.push_back(columns.frames[named[first].row]);
+            values.push_back(columns.values[static_cast<size_t>(channel)][named[first].row]);
+        }
+        expect(mien_channel_set_cps(model, ids[static_cast<size_t>(channel)], times.data(), values.data(),
+                                    static_cast<int32_t>(times.size()), nullptr),
+               "cannot set the keys local requirements name");
+    }
+}
+
+// A take in columns checked without its keys in the model (check/column_checker.hpp), which
+// holds only the keys local requirements name; nothing when the requirements cannot be loaded
+// so (a file with an error, which the engine's model then reports) or need the engine (templates
+// over keys of expression actions), and the engine checks it.
 std::optional<json> check_take_on_columns(const Take& take, const CheckSettings& settings, size_t& keys, bool last) {
     std::vector<mien_channel_id> ids;
     ModelPtr model = make_model(take, settings, ids);
+    const mien::TakeColumns& columns = *take.columns;
+    std::vector<mien::ColumnKey> named;
     try {
-        load_requirement_files(model.get(), take, settings);
+        for (const auto& file : settings.requirement_files)
+            mien::add_local_keys(model->model, *model->requirements, columns, read_requirement_file(file), named);
+        set_named_keys(model.get(), ids, columns, named);
+        load_requirement_files(model.get(), settings);
     } catch (const InputError& e) {
         timings.mark(fmt::format("the requirements cannot be loaded without the keys ({}); checking on the engine's model",
                                  e.what()));
         return std::nullopt;
     }
-    const mien::TakeColumns& columns = *take.columns;
-    if (std::string why = mien::column_check_unsupported(model->model, columns); !why.empty()) {
+    if (std::string why = mien::column_check_unsupported(model->model, columns, named); !why.empty()) {
         timings.mark(fmt::format("{}; checking on the engine's model", why));
         return std::nullopt;
     }
     timings.mark("requirements loaded (no keys in the model)");
     const mien::CheckOptions check_options = check_options_for(model.get(), take, settings, columns.frames);
-    const mien::ColumnCheck check = mien::check_columns(model->model, columns, check_options);
+    const mien::ColumnCheck check = mien::check_columns(model->model, columns, named, check_options);
     keys = columns.key_count();
     timings.mark("checked on columns");
     json result = check_result(check.report, check_options, take, model.get(), settings, &check.constraints);
@@ -844,7 +895,7 @@ json check_take(Take& take, const CheckSettings& settings, size_t& keys, bool la
             throw InputError(mien_last_error());
         keys += ch.times.size();
     }
-    load_requirement_files(model.get(), take, settings);
+    load_requirement_files(model.get(), settings);
     timings.mark("keys set, requirements loaded (templates expanded)");
     std::vector<double> times;
     for (const auto& ch : take.channels) times.insert(times.end(), ch.times.begin(), ch.times.end());

@@ -6,8 +6,10 @@ test_mien_check.py: the real captures, takes made there with gaps, drift, sub-fr
 bytes that are not UTF-8, every requirement file they write) is made twice, once with each
 checker, and the two must agree in exit status, printed summary, messages and JSON report, byte
 for byte. Then every example requirement file on both real captures at two frame rates.
-The runs on columns must really have been on columns (--timings says so) except where a
-requirement needs the keys in the model (local requirements).
+Then local requirements (their CPs named by frame, seconds and milliseconds, beside templates,
+across tracking gaps, between rows and at half a frame) on both captures. The runs on columns
+must really have been on columns (--timings says so) except for requirement files with errors,
+which the engine's model reports.
 
 Run by ctest (see check_tests.cmake) as `python3 test_column_check.py`; the environment of
 test_mien_check.py. Standard library only.
@@ -94,20 +96,78 @@ class ExampleRequirementTests(commands.Scratch):
         self.assertEqual(Runs.columns - before, 2 * 2 * len(files))
 
 
+# Local requirements beside templates: CPs by frame, seconds and milliseconds, on one channel
+# and across channels, a name that resolves through the rig map, rates over a tracking gap
+# (apfel), a time between two rows and one on a half frame (the nearer key, or the earlier).
+LOCAL_REQUIREMENTS = """set = "local"
+source = "animator"
+
+[[requirement]]
+name = "jaw held"
+scope = "local"
+cps = { A = "jawOpen@100", B = "JawOpen@200", C = "jawOpen@1000" }
+constraints = ["B.v - A.v in [-0.01, 0.01]", "C.v - A.v in [-0.2, 0.2]"]
+
+[[requirement]]
+name = "smile before the jaw"
+scope = "local"
+cps = { S = "mouthSmileLeft@3s", J = "jawOpen@100" }
+constraints = ["J.t - S.t in [0, 5]", "(J.v - S.v) / (J.t - S.t) in [-0.001, 0.001]"]
+
+[[requirement]]
+name = "brow between rows"
+scope = "local"
+cps = { A = "browInnerUp@1500ms", B = "browInnerUp@47.7", C = "eyeBlinkLeft@399.445" }
+constraints = ["B.v - A.v in [0, 0.01]", "C.v in [0, 0.1]"]
+
+[[requirement]]
+name = "across the take"
+scope = "local"
+cps = { A = "eyeBlinkRight@10s", B = "eyeBlinkRight@50s" }
+constraint = "(B.v - A.v) / (B.t - A.t) in [-0.0001, 0.0001]"
+
+[[requirement]]
+name = "jaw speed"
+scope = "channel"
+channel = "jawOpen"
+constraint = "(v1 - v0) / (t1 - t0) in [-0.1, 0.1]"
+"""
+
+
+class LocalRequirementTests(commands.Scratch):
+    def test_local_requirements_on_columns(self):
+        reqs = self.write("local.toml", LOCAL_REQUIREMENTS)
+        before = Runs.columns
+        found = 0
+        for take in ("facial", "apfel"):
+            for fps in ("24", "30"):
+                out = self.path("r.json")
+                rc, _, _ = run_both(os.path.join(commands.DATA, take + ".csv"), "-r", reqs, "--fps", fps, "--json", out)
+                self.assertEqual(rc, 1, (take, fps))
+                with open(out, encoding="utf-8") as f:
+                    report = commands.json.load(f)
+                local = [v for v in report["inputs"][0]["violations"] if v.get("scope") == "local"]
+                found += len(local)
+                counts = {r["name"]: r["constraints"] for r in report["inputs"][0]["requirements"]}
+                self.assertEqual((counts["jaw held"], counts["brow between rows"], counts["across the take"]), (2, 2, 1))
+        self.assertGreater(found, 4)  # the limits are tight: local records are compared, not only counts
+        self.assertEqual(Runs.columns - before, 4)
+
+
 def main():
     commands.run = run_both
     suite = unittest.TestSuite()
     loader = unittest.defaultTestLoader
-    for case in (CsvTests, RobustTests, BadInputTests, ExampleRequirementTests):
+    for case in (CsvTests, RobustTests, BadInputTests, ExampleRequirementTests, LocalRequirementTests):
         suite.addTests(loader.loadTestsFromTestCase(case))
     result = unittest.TextTestRunner(verbosity=2).run(suite)
     print("%d runs compared, %d .csv takes checked on columns; on the engine's model:" % (Runs.both, Runs.columns))
     for line, rc in Runs.fallbacks:
         print("  exit %d: %s" % (rc, line))
     ok = result.wasSuccessful()
-    # Only local requirements (their CPs are not in a key-less model) and requirement files with
-    # errors (which the engine's model reports) may send a take to the engine's model.
-    if any(rc != 2 and "has no CP at" not in line for line, rc in Runs.fallbacks):
+    # Only requirement files with errors (which the engine's model reports) may send a take to
+    # the engine's model.
+    if any(rc != 2 for line, rc in Runs.fallbacks):
         print("a take went to the engine's model for another reason")
         ok = False
     if Runs.columns < 40:

@@ -121,8 +121,8 @@ std::vector<ChannelId> covered_channels(const Model& model, const Template& t) {
 }
 
 // The constraints one template makes on the take, evaluated; returns how many it makes.
-size_t check_template(const Model& model, const TakeColumns& take, const CheckOptions& options, RequirementId id,
-                      CheckReport& report) {
+size_t check_template(const Model& model, const TakeColumns& take, const std::vector<ColumnKey>& named,
+                      const CheckOptions& options, RequirementId id, CheckReport& report) {
     const Template& t = model.requirement(id).tmpl;
     RequirementCheck check(model, take, options, id, report);
     // The rows in the template's time range (Interval::contains, on sorted times).
@@ -156,7 +156,17 @@ size_t check_template(const Model& model, const TakeColumns& take, const CheckOp
                 check.tuple(cps);
             }
             break;
-        case TupleKind::Fixed: break;  // refused by column_check_unsupported
+        case TupleKind::Fixed: {
+            // The model's CPs are the named keys, in CP id order (column_check_unsupported).
+            std::vector<TupleCp> chosen;
+            for (const CpId cp : t.cps) {
+                const ColumnKey& key = named[static_cast<size_t>(cp)];
+                chosen.push_back({key.channel, key.row});
+            }
+            check.tuple(chosen.data());
+            ++tuples;
+            break;
+        }
     }
     return tuples * check.patterns();
 }
@@ -192,11 +202,17 @@ void check_slider(const Model& model, const TakeColumns& take, CheckReport& repo
 
 }  // namespace
 
-std::string column_check_unsupported(const Model& model, const TakeColumns& take) {
-    if (model.cp_id_limit() != 0) return "the model holds keys already";
+std::string column_check_unsupported(const Model& model, const TakeColumns& take, const std::vector<ColumnKey>& named) {
     if (static_cast<size_t>(model.channel_count()) != take.channels.size()) return "the model's channels are not the take's";
     for (ChannelId c = 0; c < model.channel_count(); ++c)
         if (model.channel(c).name != take.channels[static_cast<size_t>(c)]) return "the model's channels are not the take's";
+    if (static_cast<size_t>(model.cp_id_limit()) != named.size()) return "the model holds keys other than the named ones";
+    for (size_t i = 0; i < named.size(); ++i) {
+        const auto id = static_cast<CpId>(i);
+        if (!model.valid_cp(id) || model.cp(id).channel != named[i].channel || named[i].row >= take.row_count() ||
+            model.cp_time(id) != take.frames[named[i].row])
+            return "the model holds keys other than the named ones";
+    }
     // Keys the engine would refuse (mien_channel_set_cps): outside the time domain, or two on
     // one point of its time grid.
     const Grid& grid = model.grid(VarKind::Time);
@@ -208,7 +224,7 @@ std::string column_check_unsupported(const Model& model, const TakeColumns& take
     for (const RequirementId id : model.live_requirements()) {
         const Requirement& r = model.requirement(id);
         if (!r.posed) continue;
-        if (r.tmpl.tuples == TupleKind::Fixed)
+        if (r.tmpl.tuples == TupleKind::Fixed && r.info.scope != Scope::Local)
             return fmt::format("requirement '{}' names chosen keys (scope {})", r.info.name, to_string(r.info.scope));
         if (r.tmpl.tuples == TupleKind::Paired && r.tmpl.align && model.auto_align())
             return fmt::format("requirement '{}' would insert keys to align its channels", r.info.name);
@@ -216,12 +232,13 @@ std::string column_check_unsupported(const Model& model, const TakeColumns& take
     return "";
 }
 
-ColumnCheck check_columns(const Model& model, const TakeColumns& take, const CheckOptions& options) {
+ColumnCheck check_columns(const Model& model, const TakeColumns& take, const std::vector<ColumnKey>& named,
+                          const CheckOptions& options) {
     ColumnCheck out;
     out.constraints.assign(model.requirement_slots(), 0);
     for (const RequirementId id : model.live_requirements()) {
         if (!model.requirement(id).posed) continue;
-        out.constraints[static_cast<size_t>(id)] = check_template(model, take, options, id, out.report);
+        out.constraints[static_cast<size_t>(id)] = check_template(model, take, named, options, id, out.report);
     }
     if (options.slider_range) check_slider(model, take, out.report);
     check_gaps(options, out.report);
