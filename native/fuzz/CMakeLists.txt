@@ -31,7 +31,8 @@ file(GLOB MIEN_FUZZ_CHECK_SOURCES CONFIGURE_DEPENDS
   ${MIEN_NATIVE_DIR}/src/core/*.cpp
   ${MIEN_NATIVE_DIR}/src/requirements/*.cpp
   ${MIEN_NATIVE_DIR}/src/capi/*.cpp
-  ${MIEN_NATIVE_DIR}/src/check/*.cpp)
+  ${MIEN_NATIVE_DIR}/src/check/*.cpp
+  ${MIEN_NATIVE_DIR}/src/lipsync/*.cpp)
 add_library(mien_fuzz_check_engine OBJECT ${MIEN_FUZZ_CHECK_SOURCES})
 target_include_directories(mien_fuzz_check_engine PUBLIC ${MIEN_NATIVE_DIR}/include ${MIEN_NATIVE_DIR}/src)
 target_link_libraries(mien_fuzz_check_engine PUBLIC PkgConfig::TOMLPLUSPLUS fmt::fmt nlohmann_json::nlohmann_json)

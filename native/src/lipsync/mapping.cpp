@@ -32,12 +32,14 @@ struct Reader {
                     static_cast<int>(std::max<uint32_t>(1, s.begin.column)), msg);
     }
     void check_keys(const toml::table& t, std::initializer_list<const char*> allowed, const char* what) const {
-        for (auto&& [k, v] : t)
+        for (auto&& entry : t) {
+            const toml::key& k = entry.first;  // a named reference: clang 14 cannot capture a structured binding
             if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k.str() == a; })) {
                 std::string list;
                 for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
                 fail(k.source(), fmt::format("unknown key '{}' in {} (known: {})", k.str(), what, list));
             }
+        }
     }
     double number(const toml::node& n, const char* what) const {
         if (auto v = n.value<double>()) return *v;
