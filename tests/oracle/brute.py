@@ -409,12 +409,14 @@ def policies(engine):
     }
 
 
-def attempt(engine, edit, times, values, flags=0):
-    """(accepted, changes, conflict) of one drag update; a budget exhausted raises."""
+def attempt(engine, drags, edit, times, values, flags=0):
+    """(accepted, changes, conflict) of one drag update; refusals are counted by reason."""
+    drags.note("updates")
     try:
         edit.update(times, values, flags)
         return True, edit.changes(), None
     except engine.ConflictError as e:
+        drags.note("refused_" + str(e.conflict.get("reason")))
         return False, {}, e.conflict
 
 
@@ -531,7 +533,7 @@ def one_key(engine, m, rng, policy, drags):
         exact_edges = exact[:2] if coordinate == "time" else exact[2:]
         for edge, exact_edge in zip((lo_edge, hi_edge), exact_edges):
             target = position(edge)
-            ok, changes, conflict = attempt(engine, edit, [target[0]], [target[1]])
+            ok, changes, conflict = attempt(engine, drags, edit, [target[0]], [target[1]])
             drags.note("edges")
             if ok:
                 continue
@@ -546,7 +548,7 @@ def one_key(engine, m, rng, policy, drags):
         wanted = position(rng.choice(domain))
         target = clamp(wanted, (tmin, tmax, vmin, vmax))
         fixed = {("t", g): target[0], ("v", g): target[1]}
-        ok, changes, conflict = attempt(engine, edit, [wanted[0]], [wanted[1]])
+        ok, changes, conflict = attempt(engine, drags, edit, [wanted[0]], [wanted[1]])
         drags.note("targets")
         if wanted in feasible and target != wanted:
             drags.note("dead_end", (label, "clamped", wanted, target))
@@ -563,7 +565,7 @@ def one_key(engine, m, rng, policy, drags):
             if abs(nearest - here) < EPS:
                 continue  # no room that way
             target = position(beyond)
-            ok, changes, _c = attempt(engine, edit, [target[0]], [target[1]], E.DRAG_STOP_AT_BOUNDARY)
+            ok, changes, _c = attempt(engine, drags, edit, [target[0]], [target[1]], E.DRAG_STOP_AT_BOUNDARY)
             drags.note("past")
             if not ok:
                 drags.note("past_refused", (label, coordinate, target))
@@ -597,7 +599,7 @@ def two_keys(engine, m, rng, policy, drags):
     if edit is None:
         return
     try:
-        ok, changes, conflict = attempt(engine, edit, [targets[a][0], targets[b][0]],
+        ok, changes, conflict = attempt(engine, drags, edit, [targets[a][0], targets[b][0]],
                                         [targets[a][1], targets[b][1]])
         bands = edit.feasible()
     finally:

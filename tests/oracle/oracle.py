@@ -200,12 +200,14 @@ def policy_flags(engine, name, rng):
     return base, 24.0
 
 
-def _attempt(engine, edit, times, values, flags=0):
-    """(accepted, reached, changes, conflict) of one drag update."""
+def _attempt(engine, counts, edit, times, values, flags=0):
+    """(accepted, reached, changes, conflict) of one drag update; refusals counted by reason."""
+    counts["updates"] += 1
     try:
         reached = edit.update(times, values, flags)
         return True, reached, edit.changes(), None
     except engine.ConflictError as e:
+        counts["refused_" + str(e.conflict.get("reason"))] += 1
         return False, 0.0, {}, e.conflict
 
 
@@ -243,7 +245,7 @@ def one_drag(engine, m, rng, policy, counts, examples):
         # dead ends: inside the exact band, on the grid, two steps in from its ends
         if hi - lo > 4 * GRID:
             target = round(rng.uniform(lo + 2 * GRID, hi - 2 * GRID), 4)
-            ok, _r, changes, conflict = _attempt(engine, edit, [t], [target])
+            ok, _r, changes, conflict = _attempt(engine, counts, edit, [t], [target])
             counts["inside"] += 1
             if ok and abs(changes.get(cp, (t, v0))[1] - target) > TOL:
                 counts["inside_clamped"] += 1  # accepted short of a reachable target
@@ -258,7 +260,7 @@ def one_drag(engine, m, rng, policy, counts, examples):
         # the band's edge (the engine's own)
         for edge in (vmin, vmax):
             e = min(max(edge, lo), hi)  # an unsound band is counted above, not twice
-            ok, *_rest = _attempt(engine, edit, [t], [e])
+            ok, *_rest = _attempt(engine, counts, edit, [t], [e])
             counts["edge"] += 1
             if not ok:
                 counts["edge_refused"] += 1
@@ -266,7 +268,7 @@ def one_drag(engine, m, rng, policy, counts, examples):
         for beyond, edge in ((min(1.0, hi + 0.2), hi), (max(0.0, lo - 0.2), lo)):
             if abs(beyond - edge) < 2 * GRID:
                 continue
-            ok, _r, changes, _c = _attempt(engine, edit, [t], [beyond], E.DRAG_STOP_AT_BOUNDARY)
+            ok, _r, changes, _c = _attempt(engine, counts, edit, [t], [beyond], E.DRAG_STOP_AT_BOUNDARY)
             counts["past"] += 1
             got = changes.get(cp, (t, v0))[1] if ok else v0
             short = abs(got - edge)
@@ -308,7 +310,7 @@ def two_key_drag(engine, m, rng, policy, counts, examples):
     cps = [m.keys[a][0], m.keys[b][0]]
     edit = m.model.drag_begin(cps, flags, window)
     try:
-        ok, _r, changes, conflict = _attempt(engine, edit, [m.keys[a][2], m.keys[b][2]],
+        ok, _r, changes, conflict = _attempt(engine, counts, edit, [m.keys[a][2], m.keys[b][2]],
                                              [targets[a], targets[b]])
     finally:
         edit.cancel()

@@ -28,5 +28,8 @@ def test_every_kind_and_policy_against_the_enumeration(engine):
     assert c["conflict_not_a_conflict"] == 0 and c["conflict_not_minimal"] == 0, (
         ex["conflict_not_a_conflict"][:5], ex["conflict_not_minimal"][:5])
     assert c["past"] > 0 and c["past_short"] == 0, ex["past_short"][:5]
+    # the search rarely runs out of budget (and says so when it does: a reason of its own)
+    assert c["updates"] > DRAGS and c["refused_search_budget"] <= 0.001 * c["updates"]
+    assert c["refused_None"] == 0  # every refusal gives its reason
     # a refusal on the band's edge: for nonlinear kinds where the band is wider than exact
     assert c["edge_refused_band_wider"] <= 0.005 * c["edges"], ex["edge_refused_band_wider"][:5]

@@ -4,6 +4,8 @@ to frame 20. Moving mouthSmileLeft's keys to -16 and -15 and mouthSmileRight's t
 20 is a repair (the ratio binds the dragged key, the second mouthSmileLeft key and the jawOpen
 keys), so the drag must not be refused. With the key times held, no repair exists: the search
 has to free them."""
+import time
+
 import pytest
 
 LEFT = [(0.0, 0.7158), (20.0, 0.6344)]
@@ -44,9 +46,13 @@ def test_the_reported_repair_meets_the_requirement(model):
 def test_the_drag_is_repaired(model):
     m, cps = model
     grabbed = cps["mouthSmileRight", 55.0]
+    started = time.process_time()
     edit = m.drag_begin([grabbed], 0, 24.0)  # nothing blocked
     try:
         edit.update([20.0], [0.214], 0)
+        # A millisecond here; seconds when propagation shaved the free times a frame a round
+        # over the whole time domain. CPU time, so a busy machine does not fail it.
+        assert time.process_time() - started < 0.5
         changes = edit.changes()
         assert changes[grabbed] == (20.0, 0.214)
         edit.commit()

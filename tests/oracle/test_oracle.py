@@ -21,6 +21,9 @@ def common_guarantees(c, ex):
     assert c["conflict_not_minimal"] == 0, ex["conflict_not_minimal"][:5]
     # the band's own edge is reachable
     assert c["edge_refused"] <= 0.005 * c["edge"]
+    # the search rarely runs out of budget (and says so when it does: a reason of its own)
+    assert c["updates"] > DRAGS and c["refused_search_budget"] <= 0.001 * c["updates"]
+    assert c["refused_None"] == 0  # every refusal gives its reason
 
 
 def test_linear_requirements_have_exact_bands_and_no_dead_ends(engine):

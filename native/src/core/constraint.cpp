@@ -177,6 +177,16 @@ bool reduce_by_vertices(int n, Interval* box, const std::vector<Linear>& ineqs, 
     return true;
 }
 
+// The multiples of `step` in x, widened by a rounding error so that a bound computed a hair
+// off a multiple keeps it.
+Interval on_step_multiples(Interval x, double step) {
+    if (!(step > 0) || x.empty()) return x;
+    constexpr double kSnap = 1e-7;  // in steps, as the grid's own rounding
+    const double lo = std::isinf(x.lo) ? x.lo : std::ceil(x.lo / step - kSnap) * step;
+    const double hi = std::isinf(x.hi) ? x.hi : std::floor(x.hi / step + kSnap) * step;
+    return {lo, hi};
+}
+
 bool reduce_quotient_shared(const ConstraintCore& c, Interval* x, Interval* range, double gap) {
     // Unique variables and the coefficient of each in numerator (d) and denominator (e).
     VarId uniq[4];
@@ -280,9 +290,31 @@ bool reduce_basic(const ConstraintCore& c, Interval* x, Interval* range, double 
         }
         case ConstraintKind::Quotient: {
             if (!(c.flags & ConstraintCore::kDistinctVars)) return reduce_quotient_shared(c, x, range, gap);
+            // The denominator is a difference of two times, so a multiple of the time step
+            // (`gap`), and so is the numerator when it is one too (a duration ratio). Rounding
+            // them so, and not only their times, ends at once what propagation would otherwise
+            // shave a step per round (a gap that must lie strictly between two whole frames,
+            // over times free across the whole time domain). They start on multiples (the times
+            // are grid points): only what the wedge cuts is rounded, and then wedged again. A
+            // few passes reach the common fixpoint in practice; left short of it, the times' own
+            // rounding to the grid has the propagator come back.
+            const bool time_numerator = (c.time_slots & 3u) == 3u;
             Interval d = interval_sub(x[0], x[1]);
             Interval e = interval_sub(x[2], x[3]).meet({gap, kInf});
-            if (!reduce_wedge(d, e, I.lo, I.hi)) return false;
+            constexpr int kPasses = 8;
+            for (int pass = 0;; ++pass) {
+                const Interval d_before = d, e_before = e;
+                if (!reduce_wedge(d, e, I.lo, I.hi)) return false;
+                const bool e_cut = e.lo != e_before.lo || e.hi != e_before.hi;
+                const bool d_cut = time_numerator && (d.lo != d_before.lo || d.hi != d_before.hi);
+                if ((!e_cut && !d_cut) || pass == kPasses) break;
+                const Interval e_rounded = e_cut ? on_step_multiples(e, gap) : e;
+                const Interval d_rounded = d_cut ? on_step_multiples(d, gap) : d;
+                if (d_rounded.empty() || e_rounded.empty()) return false;
+                if (e_rounded.lo == e.lo && e_rounded.hi == e.hi && d_rounded.lo == d.lo && d_rounded.hi == d.hi) break;
+                d = d_rounded;
+                e = e_rounded;
+            }
             if (!project_difference(x[0], x[1], d)) return false;
             if (!project_difference(x[2], x[3], e)) return false;
             if (range) *range = quotient_range(d, e, I);

@@ -56,6 +56,25 @@ SolveResult find_solution(const Model& model, DomainStore& store, Propagator& pr
             int64_t lo = cp.lo, hi = cp.hi;
             if (alt == 0) {
                 lo = hi = cp.pick;
+            } else if (cp.pick == cp.lo || cp.pick == cp.hi) {
+                // The pick at an edge leaves one side: its two halves, the nearer first. The
+                // values come in the same order as one by one, but a half propagation rules
+                // out costs one node, where a side left wide by propagation would be walked a
+                // value at a time.
+                const bool from_lo = cp.pick == cp.lo && cp.pick != cp.hi;
+                const int64_t rest_lo = from_lo ? cp.lo + 1 : cp.lo;
+                const int64_t rest_hi = from_lo ? cp.hi : cp.hi - 1;
+                if (rest_lo > rest_hi) continue;
+                const int64_t mid = rest_lo + (rest_hi - rest_lo) / 2;
+                const bool lower = (alt == 1) == from_lo;
+                if (lower) {
+                    lo = rest_lo;
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                    hi = rest_hi;
+                }
+                if (lo > hi) continue;
             } else {
                 const bool lower = (alt == 1) == cp.lower_first;
                 if (lower) hi = cp.pick - 1;

@@ -1,7 +1,8 @@
 // Find_Solution (paper 3.3-3.4): extend a partial instantiation to a complete one by choosing
 // a variable, choosing a value, and propagating. Propagation alone does not rule out dead ends
 // once ratio or speed constraints form cycles, so choices are undone on failure: the search
-// branches on the preferred value, then on the two sides of it, which is complete on the grid.
+// branches on the preferred value, then on the two sides of it (the two halves of the one side
+// when the value is at an end of its domain), which is complete on the grid.
 #pragma once
 
 #include <cstdint>

@@ -138,6 +138,39 @@ TEST(Reduction, DurationRatioWithSharedVariable) {
     expect_interval(x[2], 4, 4);
 }
 
+TEST(Reduction, DurationsOfADurationRatioAreWholeTimeSteps) {
+    // (t1 - t0) / (t3 - t2) in [3.79, 3.89] with t1 - t0 = 4: t3 - t2 would lie in
+    // [1.028, 1.055], where no difference of two frames lies, however wide t2 and t3 are.
+    Constraint c = make(ConstraintKind::Quotient, 4, {3.79, 3.89});
+    ConstraintCore core = ConstraintCore::of(c);
+    core.time_slots = 0xF;
+    Interval x[4] = {{20, 20}, {16, 16}, {-1e6, 1e6}, {-1e6, 1e6}};
+    EXPECT_FALSE(reduce_basic(core, x, nullptr, 1));
+    // With [3.9, 4.1] the durations are 1: t3 - t2 = 1 keeps both wide but possible.
+    core.hi = 4.1;
+    core.lo = 3.9;
+    Interval y[4] = {{20, 20}, {16, 16}, {-1e6, 1e6}, {-1e6, 1e6}};
+    ASSERT_TRUE(reduce_basic(core, y, nullptr, 1));
+    expect_interval(y[2], -1e6 + 1, 1e6);
+    expect_interval(y[3], -1e6, 1e6 - 1);
+}
+
+TEST(Reduction, ASpeedOverWholeFramesBoundsItsValuesByTheLastWholeFrame) {
+    // (v1 - v0) / (t1 - t0) = 0.1, v1 in [0, 0.35], t1 in [0, 10], v0 = t0 = 0: t1 - t0 is a
+    // whole number of frames from 1 to 3, so v1 lies in [0.1, 0.3]; the values' difference is
+    // not rounded to frames.
+    Constraint s = make(ConstraintKind::Quotient, 4, {0.1, 0.1});
+    ConstraintCore speed = ConstraintCore::of(s);
+    speed.time_slots = 0xC;
+    Interval x[4] = {{0, 0.35}, {0, 0}, {0, 10}, {0, 0}};
+    ASSERT_TRUE(reduce_basic(speed, x, nullptr, 1));
+    expect_interval(x[0], 0.1, 0.3);
+    expect_interval(x[2], 1, 3);
+    // v1 - v0 = 0.25 needs 2.5 frames: none.
+    Interval y[4] = {{0.25, 0.25}, {0, 0}, {0, 10}, {0, 0}};
+    EXPECT_FALSE(reduce_basic(speed, y, nullptr, 1));
+}
+
 TEST(Reduction, GeneralExpressionHc4) {
     // v0 + 2 * v1 in [4, 4], v0 in [0, 10], v1 in [0, 10] -> v0 in [0, 4], v1 in [0, 2].
     auto e = std::make_shared<Expr>();

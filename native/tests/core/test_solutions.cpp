@@ -4,7 +4,9 @@
 
 #include <cmath>
 
+#include "core/domain_store.hpp"
 #include "core/model.hpp"
+#include "core/propagator.hpp"
 #include "core/repair.hpp"
 #include "helpers.hpp"
 #include "mien/mien.h"
@@ -160,4 +162,29 @@ TEST(Solutions, AValueTypedBeyondTheBandLandsOnItsExactEdge) {
     EXPECT_TRUE(all_satisfied(m));
     EXPECT_DOUBLE_EQ(m.cp_value(cps[1]), 0.8999);
     EXPECT_EQ(m.cp_value(cps[0]), 0.49997);
+}
+
+// Two keys whose gap a duration ratio puts strictly between two whole frames, over times free
+// across the whole time domain (+-1e6 frames): propagation proves it impossible at once, where
+// rounding only the times shaved a frame a round, a million rounds.
+TEST(Solutions, ADurationBetweenTwoWholeFramesIsRuledOutAtOnce) {
+    Model m;
+    ChannelId a = m.add_channel("mouthSmileLeft", 0, 1, 0);
+    ChannelId b = m.add_channel("jawOpen", 0, 1, 0);
+    auto left = m.set_cps(a, std::vector<double>{0, 20}, std::vector<double>{0.5, 0.5});
+    auto jaw = m.set_cps(b, std::vector<double>{51, 60}, std::vector<double>{0.5, 0.5});
+    fixed(m, "duration ratio", {left[0], left[1], jaw[0], jaw[1]}, ConstraintKind::Quotient,
+          {T(1), T(0), T(3), T(2)}, {3.79, 3.89});
+    DomainStore store(m, DomainStore::Default::Base);
+    Propagator propagator(m);
+    ASSERT_EQ(propagator.run_all(store), kNoConstraint);
+    const VarId t0 = m.cp(left[0]).time_var, t1 = m.cp(left[1]).time_var;
+    const Grid& frames = m.grid(VarKind::Time);
+    ASSERT_TRUE(store.narrow(t0, frames.nearest_index(16), frames.nearest_index(16)));
+    ASSERT_TRUE(store.narrow(t1, frames.nearest_index(20), frames.nearest_index(20)));
+    propagator.enqueue_var(t0);
+    propagator.enqueue_var(t1);
+    const uint64_t before = propagator.stats().reductions;
+    EXPECT_NE(propagator.run(store), kNoConstraint);  // 4 / [3.79, 3.89] is 1.03 to 1.06 frames
+    EXPECT_LT(propagator.stats().reductions - before, 100u);
 }
