@@ -69,3 +69,21 @@ def test_with_the_times_held_there_is_no_repair(engine, model):
         assert time_min > 53.0  # the key before it stays at 53
     finally:
         edit.cancel()
+
+
+def test_posed_as_a_pin_it_is_solved(engine, model):
+    """The same problem posed instead of dragged: a local time range pins the grabbed key at
+    frame 20, nothing blocked. Adding the pin repairs the take (or refuses it: here it must
+    not), and a whole-take solve afterwards finds nothing left to change and does not give up."""
+    m, cps = model
+    grabbed = cps["mouthSmileRight", 55.0]
+    started = time.process_time()
+    m.local_add("pin", engine.LOCAL_TIME_RANGE, [grabbed], 20.0, 20.0, flags=0, window=0.0)
+    assert time.process_time() - started < 0.5
+    assert m.cp_get(grabbed)[0] == 20.0
+    assert m.check()["violations"] == []
+    edit = m.solve()
+    try:
+        assert edit.changes() == {}
+    finally:
+        edit.cancel()
