@@ -4,6 +4,8 @@ to frame 20. Moving mouthSmileLeft's keys to -16 and -15 and mouthSmileRight's t
 20 is a repair (the ratio binds the dragged key, the second mouthSmileLeft key and the jawOpen
 keys), so the drag must not be refused. With the key times held, no repair exists: the search
 has to free them."""
+import time
+
 import pytest
 
 LEFT = [(0.0, 0.7158), (20.0, 0.6344)]
@@ -44,9 +46,13 @@ def test_the_reported_repair_meets_the_requirement(model):
 def test_the_drag_is_repaired(model):
     m, cps = model
     grabbed = cps["mouthSmileRight", 55.0]
+    started = time.process_time()
     edit = m.drag_begin([grabbed], 0, 24.0)  # nothing blocked
     try:
         edit.update([20.0], [0.214], 0)
+        # A millisecond here; seconds when propagation shaved the free times a frame a round
+        # over the whole time domain. CPU time, so a busy machine does not fail it.
+        assert time.process_time() - started < 0.5
         changes = edit.changes()
         assert changes[grabbed] == (20.0, 0.214)
         edit.commit()
@@ -61,5 +67,23 @@ def test_with_the_times_held_there_is_no_repair(engine, model):
     try:
         time_min, _tmax, _vmin, _vmax = edit.feasible()[0]
         assert time_min > 53.0  # the key before it stays at 53
+    finally:
+        edit.cancel()
+
+
+def test_posed_as_a_pin_it_is_solved(engine, model):
+    """The same problem posed instead of dragged: a local time range pins the grabbed key at
+    frame 20, nothing blocked. Adding the pin repairs the take (or refuses it: here it must
+    not), and a whole-take solve afterwards finds nothing left to change and does not give up."""
+    m, cps = model
+    grabbed = cps["mouthSmileRight", 55.0]
+    started = time.process_time()
+    m.local_add("pin", engine.LOCAL_TIME_RANGE, [grabbed], 20.0, 20.0, flags=0, window=0.0)
+    assert time.process_time() - started < 0.5
+    assert m.cp_get(grabbed)[0] == 20.0
+    assert m.check()["violations"] == []
+    edit = m.solve()
+    try:
+        assert edit.changes() == {}
     finally:
         edit.cancel()
