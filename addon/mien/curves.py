@@ -69,6 +69,62 @@ def read_co(fc):
     return co
 
 
+def key_array_bytes(fc):
+    """A copy of the bytes of fc's key array (its BezTriples) in Blender's memory, or None when
+    it has no key or its keys do not lie in one array. The keys' positions are a function of
+    these bytes, so equal bytes mean equal keys (a bytes compare is a memcmp: several times
+    cheaper than reading every key through RNA)."""
+    kp = fc.keyframe_points
+    n = len(kp)
+    if n == 0:
+        return None
+    first = kp[0].as_pointer()
+    if n == 1:
+        stride = _key_stride[0]
+        if stride is None:
+            return None
+    else:
+        stride = kp[1].as_pointer() - first
+        if stride <= 0 or kp[n - 1].as_pointer() != first + (n - 1) * stride:
+            return None
+        _key_stride[0] = stride
+    return ctypes.string_at(first, n * stride)
+
+
+# sizeof(BezTriple), seen as the distance of neighbouring keys (the same in every curve)
+_key_stride = [None]
+
+
+class KeyMemo:
+    """The keys last read of each F-curve, with the bytes its key array held at that read: while
+    the array holds the same bytes its keys are those, and they are not read again. What finds
+    the one changed curve of an update that does not say which curve changed."""
+
+    __slots__ = ("_seen",)
+
+    def __init__(self):
+        self._seen = {}  # data path -> (key array bytes, co)
+
+    def read_co(self, fc):
+        """read_co(fc), from the memo when fc's key array is unchanged since it was read."""
+        raw = key_array_bytes(fc)
+        seen = self._seen.get(fc.data_path)
+        if raw is not None and seen is not None and seen[0] == raw:
+            return array.array("f", seen[1])  # a copy: callers may keep or change it
+        co = read_co(fc)
+        self.note(fc, co, raw)
+        return co
+
+    def note(self, fc, co, raw=None):
+        """co was just read of fc (nothing has run since): remember it with fc's bytes."""
+        if raw is None:
+            raw = key_array_bytes(fc)
+        if raw is None:
+            self._seen.pop(fc.data_path, None)
+        else:
+            self._seen[fc.data_path] = (raw, array.array("f", co))
+
+
 def read_sel(fc):
     kp = fc.keyframe_points
     sel = flags(len(kp))

@@ -188,7 +188,7 @@ def _full_scan(s):
                 changed.append(i)  # the F-curve was deleted
                 cur[i] = None
             continue
-        co = curves.read_co(fc)
+        co = s.key_memo.read_co(fc)  # an unchanged curve costs a compare of its memory
         ref = ch.shown if ch.shown is not None else None
         if ref is None:
             if len(co):

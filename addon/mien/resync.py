@@ -43,7 +43,7 @@ def _same_channels(s, key):
 def read_keys(s):
     """Every channel's keys as Blender has them: co arrays, None where there is no F-curve."""
     s.resolve()
-    return [None if ch.fcurve is None else curves.read_co(ch.fcurve) for ch in s.channels]
+    return [None if ch.fcurve is None else s.key_memo.read_co(ch.fcurve) for ch in s.channels]
 
 
 def changed_channels(s, cos):

@@ -120,6 +120,7 @@ class Session:
         self.state_refs = None    # (CPs, channel indices) last_state names, found on first use
         self.state_writes = 0     # serialisations by save_state (tests read it)
         self.version = 0          # bumped whenever the good state changes (for drawing caches)
+        self.key_memo = curves.KeyMemo()  # the keys last read, while Blender's memory holds them
         self.build()
 
     # ------------------------------------------------------------------ Blender access
@@ -170,6 +171,7 @@ class Session:
         if not keydiff.is_sorted_times(snap.co):
             fc.update()  # sorts the keys (and recalculates handles)
             snap = read_snap(fc, ())
+        self.key_memo.note(fc, snap.co)  # the first update after the build reads none again
         return snap
 
     def reload_channel(self, i):
@@ -210,6 +212,18 @@ class Session:
             self._restore_state(text, "saved Mien state could not be restored")
         self.last_state = self.model.state_json()
         self.version += 1
+        self._ready_engine()
+
+    def _ready_engine(self):
+        """The engine's first edit on a thread grows its work buffers to the model's size (17 ms
+        at 52 x 7652 keys): an edit begun and cancelled here pays it while the take loads, not
+        the first mouse move of a drag. (No room for that key: the first drag pays it.)"""
+        cp = next((ch.good.ids[0] for ch in self.channels if ch.good is not None and ch.good.n), None)
+        try:
+            if cp is not None:
+                self.model.drag_begin([cp], *self.policy()).cancel()
+        except engine.MienError:
+            pass
 
     def rollback(self):
         """Roll the model back to the good snapshots and the last saved state (after a change
