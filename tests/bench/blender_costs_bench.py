@@ -169,6 +169,7 @@ def enforcement_on(obj):
     s.model.requirements_load_file(args.requirements)
     edit = s.model.solve(engine.CHOICE_BEST, 0)
     s.apply_edit(edit)
+    s = edit = None  # opening a file leaves nothing of its sessions: the engine frees their models
     times = [first]
     for reopened in (False, True):
         scene.mien.enabled = False
