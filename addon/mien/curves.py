@@ -69,11 +69,9 @@ def read_co(fc):
     return co
 
 
-def key_array_bytes(fc):
-    """A copy of the bytes of fc's key array (its BezTriples) in Blender's memory, or None when
-    it has no key or its keys do not lie in one array. The keys' positions are a function of
-    these bytes, so equal bytes mean equal keys (a bytes compare is a memcmp: several times
-    cheaper than reading every key through RNA)."""
+def _key_array(fc):
+    """(address, size in bytes) of fc's key array (its BezTriples) in Blender's memory, or None
+    when it has no key or its keys do not lie in one array."""
     kp = fc.keyframe_points
     n = len(kp)
     if n == 0:
@@ -88,17 +86,52 @@ def key_array_bytes(fc):
         if stride <= 0 or kp[n - 1].as_pointer() != first + (n - 1) * stride:
             return None
         _key_stride[0] = stride
-    return ctypes.string_at(first, n * stride)
+    return first, n * stride
 
 
 # sizeof(BezTriple), seen as the distance of neighbouring keys (the same in every curve)
 _key_stride = [None]
 
 
+def key_array_bytes(fc):
+    """A copy of the bytes of fc's key array, or None (see _key_array). The keys' positions are a
+    function of these bytes, so equal bytes mean equal keys."""
+    where = _key_array(fc)
+    return None if where is None else ctypes.string_at(*where)
+
+
+def _c_memcmp():
+    """The C library's memcmp (a compare of Blender's memory without copying it first), or None
+    where ctypes cannot find it."""
+    for name in (None, "msvcrt"):
+        try:
+            fn = ctypes.CDLL(name).memcmp
+        except (OSError, AttributeError, TypeError):
+            continue
+        fn.argtypes = (ctypes.c_void_p, ctypes.c_char_p, ctypes.c_size_t)
+        fn.restype = ctypes.c_int
+        return fn
+    return None
+
+
+_memcmp = _c_memcmp()
+
+
+def key_array_holds(fc, raw):
+    """fc's key array holds exactly the bytes raw (from key_array_bytes)."""
+    where = _key_array(fc)
+    if where is None or where[1] != len(raw):
+        return False
+    if _memcmp is None:
+        return ctypes.string_at(*where) == raw
+    return _memcmp(where[0], raw, where[1]) == 0
+
+
 class KeyMemo:
     """The keys last read of each F-curve, with the bytes its key array held at that read: while
-    the array holds the same bytes its keys are those, and they are not read again. What finds
-    the one changed curve of an update that does not say which curve changed."""
+    the array holds the same bytes its keys are those, and they are not read again (a compare of
+    memory is several times cheaper than reading every key through RNA). What finds the one
+    changed curve of an update that does not say which curve changed."""
 
     __slots__ = ("_seen",)
 
@@ -107,18 +140,16 @@ class KeyMemo:
 
     def read_co(self, fc):
         """read_co(fc), from the memo when fc's key array is unchanged since it was read."""
-        raw = key_array_bytes(fc)
         seen = self._seen.get(fc.data_path)
-        if raw is not None and seen is not None and seen[0] == raw:
+        if seen is not None and key_array_holds(fc, seen[0]):
             return array.array("f", seen[1])  # a copy: callers may keep or change it
         co = read_co(fc)
-        self.note(fc, co, raw)
+        self.note(fc, co)
         return co
 
-    def note(self, fc, co, raw=None):
+    def note(self, fc, co):
         """co was just read of fc (nothing has run since): remember it with fc's bytes."""
-        if raw is None:
-            raw = key_array_bytes(fc)
+        raw = key_array_bytes(fc)
         if raw is None:
             self._seen.pop(fc.data_path, None)
         else:

@@ -29,18 +29,22 @@ def count_reads(monkeypatch):
     return reads
 
 
-def test_key_array_bytes_follow_every_key(enable):
+@pytest.mark.parametrize("c_compare", [True, False], ids=["memcmp", "copied"])
+def test_key_array_bytes_follow_every_key(enable, monkeypatch, c_compare):
+    if not c_compare:
+        monkeypatch.setattr(curves, "_memcmp", None)  # where ctypes finds no C library
     obj = face()
     fc = fcurve(obj, "Smile")
     raw = curves.key_array_bytes(fc)
     assert raw is not None and len(raw) % len(fc.keyframe_points) == 0
-    assert curves.key_array_bytes(fc) == raw
+    assert curves.key_array_bytes(fc) == raw and curves.key_array_holds(fc, raw)
     fc.keyframe_points[-1].co = (399, 0.2)  # the last key alone
-    assert curves.key_array_bytes(fc) != raw
+    assert curves.key_array_bytes(fc) != raw and not curves.key_array_holds(fc, raw)
     fc.keyframe_points[-1].co = (399, 0.1)
-    assert curves.key_array_bytes(fc) == raw
+    assert curves.key_array_holds(fc, raw)
     fc.keyframe_points[100].select_control_point = not fc.keyframe_points[100].select_control_point
-    assert curves.key_array_bytes(fc) != raw
+    assert not curves.key_array_holds(fc, raw)
+    assert not curves.key_array_holds(fc, raw[:-1])  # another length: another array
 
 
 def test_memo_gives_what_rna_reads(enable):
