@@ -774,7 +774,6 @@ static void use_huge_pages(char** argv) {
     if (tunables) setenv("GLIBC_TUNABLES", tunables, 1);
     else unsetenv("GLIBC_TUNABLES");
 }
-#endif
 
 // Huge pages pay where the engine's model is built: for a .blend input, a folder (it may hold
 // one), --checker engine and --lipsync. A .csv take checked on columns allocates little, and
@@ -790,6 +789,7 @@ static bool builds_engine_models(int argc, char** argv) {
     }
     return false;
 }
+#endif
 
 // Two paths name the same file (an output that would overwrite an input).
 static bool same_file(const std::string& a, const std::string& b) {
