@@ -32,8 +32,9 @@ Model::Model(ModelOptions options) : options_(options) {
 // ---- changes that can be taken back ---------------------------------------------------------
 
 void Model::begin_change() {
+    if (!changing()) untouched_free_constraints_ = free_constraint_ids_.size();
     Checkpoint c;
-    c.log = undo_.size();
+    c.log = undo_.mark();
     c.channels = channels_.size();
     c.cps = cps_.size();
     c.vars = vars_.size();
@@ -50,7 +51,7 @@ void Model::begin_change() {
 }
 
 void Model::keep_change() {
-    const size_t mark = checkpoints_.back().log;
+    const UndoLog::Mark mark = checkpoints_.back().log;
     checkpoints_.pop_back();
     // An outer change may still be taken back, and needs what this one recorded.
     if (checkpoints_.empty()) undo_.drop_to(mark);
@@ -59,7 +60,7 @@ void Model::keep_change() {
 void Model::roll_back_change() {
     Checkpoint c = std::move(checkpoints_.back());
     checkpoints_.pop_back();
-    undo_.undo_to(c.log, *this);
+    undo_.undo_to(c.log, *this, [this](const UndoLog::Record& r) { undo_record(r); });
     auto truncate = [](auto& v, size_t n) { v.erase(v.begin() + static_cast<std::ptrdiff_t>(n), v.end()); };
     truncate(channels_, c.channels);
     truncate(ordering_, c.channels);
@@ -248,10 +249,7 @@ void Model::fail_if_injected() {
 void Model::assign(VarId v, int64_t index) {
     fail_if_injected();
     if (logs_var(v))
-        on_undo([v, value = vars_[v].value, exact = vars_[v].exact](Model& m) {
-            m.vars_[v].value = value;
-            m.vars_[v].exact = exact;
-        });
+        on_undo(UndoLog::Record{.op = UndoLog::Op::AssignValue, .a = v, .index = vars_[v].value, .exact = vars_[v].exact});
     vars_[v].value = index;
     vars_[v].exact = grid_of(v).value(index);
 }
@@ -490,12 +488,20 @@ ConstraintId Model::add_constraint(const Constraint& c) {
     if (!free_constraint_ids_.empty()) {
         id = free_constraint_ids_.back();
         free_constraint_ids_.pop_back();
-        if (changing())
+        if (free_constraint_ids_.size() < untouched_free_constraints_) {
+            // Freed before the change began: a dead slot shows only its core's flags, so the
+            // rest of it need not be kept.
+            untouched_free_constraints_ = free_constraint_ids_.size();
+            if (changing())
+                on_undo(UndoLog::Record{.op = UndoLog::Op::FreeReused, .a = id, .position = cores_[id].flags});
+        } else if (changing()) {
+            // Freed during this change, which may yet revive it: keep all of it.
             on_undo([id, old = constraints_[id], old_core = cores_[id]](Model& m) {
                 m.constraints_[id] = old;
                 m.cores_[id] = old_core;
                 m.free_constraint_ids_.push_back(id);
             });
+        }
         constraints_[id] = c;
         cores_[id] = core;
     } else {
@@ -509,7 +515,7 @@ ConstraintId Model::add_constraint(const Constraint& c) {
         auto& list = var_constraints_[v];
         if (list.contains(id)) continue;
         list.push_back(id);
-        if (logs_var(v)) on_undo([v](Model& m) { m.var_constraints_[v].pop_back(); });
+        if (logs_var(v)) on_undo(UndoLog::Record{.op = UndoLog::Op::UnlinkLast, .a = v});
     }
     ++alive_constraints_;
     journal_.added.push_back(id);
@@ -525,22 +531,47 @@ void Model::remove_constraint(ConstraintId id) {
         const VarId v = c.vars[i];
         const int32_t position = var_constraints_[v].erase(id);
         if (position >= 0 && logs_var(v))
-            on_undo([v, id, position](Model& m) { m.var_constraints_[v].unerase(id, position); });
+            on_undo(UndoLog::Record{.op = UndoLog::Op::Relink, .a = v, .b = id, .position = position});
         journal_.loosened.push_back(v);
     }
-    if (changing())
-        on_undo([id, expr = c.expr](Model& m) {
-            m.free_constraint_ids_.pop_back();
-            m.constraints_[id].alive = true;
-            m.constraints_[id].expr = expr;
-            m.cores_[id].flags |= ConstraintCore::kAlive;
-        });
+    if (changing()) {
+        on_undo(UndoLog::Record{.op = UndoLog::Op::ReviveConstraint, .a = id});
+        if (c.expr) on_undo([id, expr = c.expr](Model& m) { m.constraints_[id].expr = expr; });
+    }
     c.alive = false;
     cores_[id].flags &= static_cast<uint8_t>(~ConstraintCore::kAlive);
     c.expr.reset();
     free_constraint_ids_.push_back(id);
     --alive_constraints_;
     note_journal();
+}
+
+void Model::undo_record(const UndoLog::Record& r) {
+    switch (r.op) {
+        case UndoLog::Op::Closure:
+            break;  // replayed by the log
+        case UndoLog::Op::AssignValue:
+            vars_[r.a].value = r.index;
+            vars_[r.a].exact = r.exact;
+            break;
+        case UndoLog::Op::UnlinkLast:
+            var_constraints_[r.a].pop_back();
+            break;
+        case UndoLog::Op::Relink:
+            var_constraints_[r.a].unerase(r.b, r.position);
+            break;
+        case UndoLog::Op::ReviveConstraint:
+            free_constraint_ids_.pop_back();
+            constraints_[r.a].alive = true;
+            cores_[r.a].flags |= ConstraintCore::kAlive;
+            break;
+        case UndoLog::Op::FreeReused:
+            constraints_[r.a].alive = false;
+            constraints_[r.a].expr.reset();
+            cores_[r.a].flags = static_cast<uint8_t>(r.position);
+            free_constraint_ids_.push_back(r.a);
+            break;
+    }
 }
 
 // ---- requirements ----------------------------------------------------------------------------

@@ -178,7 +178,7 @@ private:
     // (appended elements are dropped as a whole on rollback, so changes to them need no log),
     // and the few scalars.
     struct Checkpoint {
-        size_t log = 0;
+        UndoLog::Mark log;
         size_t channels = 0, cps = 0, vars = 0, constraints = 0, requirements = 0;
         size_t alive_constraints = 0;
         bool auto_align = true, expanding = false;
@@ -198,6 +198,8 @@ private:
     }
     bool logs_cp(CpId id) const { return changing() && static_cast<size_t>(id) < checkpoints_.back().cps; }
     void on_undo(UndoLog::Inverse inverse) { undo_.record(std::move(inverse)); }
+    void on_undo(const UndoLog::Record& record) { undo_.record(record); }
+    void undo_record(const UndoLog::Record& record);
 
     VarId new_var(VarKind kind, CpId cp, double exact);
     void free_var(VarId v);
@@ -248,6 +250,9 @@ private:
     ChunkedArray<ConstraintCore> cores_;  // parallel to constraints_
     ChunkedArray<ConstraintList> var_constraints_;
     std::vector<ConstraintId> free_constraint_ids_;
+    // The free list's entries below this were freed before the outermost change began (its
+    // lowest length since then): reusing one of them needs no copy of the dead constraint.
+    size_t untouched_free_constraints_ = 0;
     size_t alive_constraints_ = 0;
     // Ordering constraints per channel: ordering_[c][j] links cps[j] and cps[j+1].
     std::vector<std::vector<ConstraintId>> ordering_;
