@@ -229,6 +229,7 @@ ConstraintCore ConstraintCore::of(const Constraint& c) {
     core.kind = c.kind;
     core.arity = c.arity;
     core.vars = c.vars;
+    core.requirement = static_cast<int32_t>(c.requirement);
     core.lo = c.allowed.lo;
     core.hi = c.allowed.hi;
     core.flags = kDistinctVars;

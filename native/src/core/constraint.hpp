@@ -64,6 +64,9 @@ struct ConstraintCore {
     uint8_t flags = 0;
     uint8_t time_slots = 0;  // bit i set: slot i is a time variable (it selects the slot's grid)
     std::array<VarId, 4> vars{};
+    // The requirement it came from, for explanations (propagation does not read it; it fills
+    // what would be padding before the bounds).
+    int32_t requirement = static_cast<int32_t>(kBuiltinOrdering);
     // The allowed interval; on the grid, its bounds as grid indices (|index| <= 2^52, which a
     // double holds exactly).
     double lo = -kInf, hi = kInf;
@@ -96,6 +99,8 @@ struct ConstraintCore {
     bool unary_on_grid() const { return on_grid() && arity == 1; }
     Interval allowed() const { return {lo, hi}; }
 };
+
+static_assert(sizeof(ConstraintCore) == 40);
 
 // The reduction of a basic kind (every kind but General) from its core alone, as
 // reduce_constraint below; `range` may be null when the caller does not need it.

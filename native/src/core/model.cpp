@@ -1,6 +1,7 @@
 #include "core/model.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -11,6 +12,8 @@ namespace mien {
 namespace {
 
 bool finite(double x) { return std::isfinite(x); }
+
+constexpr size_t kMaxPatterns = 256;
 
 }  // namespace
 
@@ -38,7 +41,7 @@ void Model::begin_change() {
     c.channels = channels_.size();
     c.cps = cps_.size();
     c.vars = vars_.size();
-    c.constraints = constraints_.size();
+    c.constraints = cores_.size();
     c.requirements = requirements_.size();
     c.alive_constraints = alive_constraints_;
     c.auto_align = auto_align_;
@@ -67,8 +70,8 @@ void Model::roll_back_change() {
     cps_.truncate(c.cps);
     vars_.truncate(c.vars);
     var_constraints_.truncate(c.vars);
-    constraints_.truncate(c.constraints);
     cores_.truncate(c.constraints);
+    patterns_.truncate(c.constraints);
     requirements_.truncate(c.requirements);
     alive_constraints_ = c.alive_constraints;
     auto_align_ = c.auto_align;
@@ -215,7 +218,7 @@ void Model::erase_ordering(ChannelId c, int32_t position) {
 
 void Model::note_journal() {
     const size_t entries = journal_.added.size() + journal_.loosened.size();
-    if (entries <= (vars_.size() + constraints_.size()) / 8 + 4096) return;
+    if (entries <= (vars_.size() + cores_.size()) / 8 + 4096) return;
     journal_.clear();
     journal_.overflowed = true;
 }
@@ -452,9 +455,9 @@ void Model::add_ordering(ChannelId c, int32_t index) {
     k.arity = 2;
     k.vars[0] = cp(list[static_cast<size_t>(index)]).time_var;
     k.vars[1] = cp(list[static_cast<size_t>(index - 1)]).time_var;
-    k.allowed = {options_.min_gap > 0 ? options_.min_gap : options_.time_step, kInf};
+    k.allowed = ordering_gap();
     k.requirement = kBuiltinOrdering;
-    ConstraintId id = add_constraint(k);
+    ConstraintId id = add_constraint(k, 0);
     insert_ordering(c, index - 1, id);
 }
 
@@ -471,7 +474,31 @@ void Model::rebuild_ordering(ChannelId c) {
 
 // ---- constraints ---------------------------------------------------------------------------
 
-ConstraintId Model::add_constraint(const Constraint& c) {
+Interval Model::ordering_gap() const { return {options_.min_gap > 0 ? options_.min_gap : options_.time_step, kInf}; }
+
+Constraint Model::constraint(ConstraintId id) const {
+    const ConstraintCore& core = cores_[id];
+    Constraint c;
+    c.kind = core.kind;
+    c.arity = core.arity;
+    c.alive = core.alive();
+    c.vars = core.vars;
+    c.requirement = core.requirement;
+    if (!c.alive) {
+        c.allowed = core.allowed();
+        return c;
+    }
+    if (c.requirement == kBuiltinOrdering) {
+        c.allowed = ordering_gap();
+        return c;
+    }
+    const ConstraintPattern& p = requirements_[static_cast<size_t>(c.requirement)].tmpl.patterns[patterns_[id]];
+    c.allowed = p.allowed;
+    c.expr = p.expr;
+    return c;
+}
+
+ConstraintId Model::add_constraint(const Constraint& c, uint8_t pattern) {
     fail_if_injected();
     if (c.arity < 1 || c.arity > 4) fail(MIEN_ERROR_INVALID_ARGUMENT, "a constraint has 1 to 4 variables");
     for (int i = 0; i < c.arity; ++i)
@@ -496,20 +523,19 @@ ConstraintId Model::add_constraint(const Constraint& c) {
                 on_undo(UndoLog::Record{.op = UndoLog::Op::FreeReused, .a = id, .position = cores_[id].flags});
         } else if (changing()) {
             // Freed during this change, which may yet revive it: keep all of it.
-            on_undo([id, old = constraints_[id], old_core = cores_[id]](Model& m) {
-                m.constraints_[id] = old;
+            on_undo([id, old_core = cores_[id], old_pattern = patterns_[id]](Model& m) {
                 m.cores_[id] = old_core;
+                m.patterns_[id] = old_pattern;
                 m.free_constraint_ids_.push_back(id);
             });
         }
-        constraints_[id] = c;
         cores_[id] = core;
+        patterns_[id] = pattern;
     } else {
-        id = static_cast<ConstraintId>(constraints_.size());
-        constraints_.push_back(c);
+        id = static_cast<ConstraintId>(cores_.size());
         cores_.push_back(core);
+        patterns_.push_back(pattern);
     }
-    constraints_[id].alive = true;
     for (int i = 0; i < c.arity; ++i) {
         const VarId v = c.vars[i];
         auto& list = var_constraints_[v];
@@ -524,9 +550,9 @@ ConstraintId Model::add_constraint(const Constraint& c) {
 }
 
 void Model::remove_constraint(ConstraintId id) {
-    if (id >= constraints_.size() || !constraints_[id].alive) return;
+    if (id >= cores_.size() || !cores_[id].alive()) return;
     fail_if_injected();
-    Constraint& c = constraints_[id];
+    ConstraintCore& c = cores_[id];
     for (int i = 0; i < c.arity; ++i) {
         const VarId v = c.vars[i];
         const int32_t position = var_constraints_[v].erase(id);
@@ -534,13 +560,8 @@ void Model::remove_constraint(ConstraintId id) {
             on_undo(UndoLog::Record{.op = UndoLog::Op::Relink, .a = v, .b = id, .position = position});
         journal_.loosened.push_back(v);
     }
-    if (changing()) {
-        on_undo(UndoLog::Record{.op = UndoLog::Op::ReviveConstraint, .a = id});
-        if (c.expr) on_undo([id, expr = c.expr](Model& m) { m.constraints_[id].expr = expr; });
-    }
-    c.alive = false;
-    cores_[id].flags &= static_cast<uint8_t>(~ConstraintCore::kAlive);
-    c.expr.reset();
+    if (changing()) on_undo(UndoLog::Record{.op = UndoLog::Op::ReviveConstraint, .a = id});
+    c.flags &= static_cast<uint8_t>(~ConstraintCore::kAlive);
     free_constraint_ids_.push_back(id);
     --alive_constraints_;
     note_journal();
@@ -562,12 +583,9 @@ void Model::undo_record(const UndoLog::Record& r) {
             break;
         case UndoLog::Op::ReviveConstraint:
             free_constraint_ids_.pop_back();
-            constraints_[r.a].alive = true;
             cores_[r.a].flags |= ConstraintCore::kAlive;
             break;
         case UndoLog::Op::FreeReused:
-            constraints_[r.a].alive = false;
-            constraints_[r.a].expr.reset();
             cores_[r.a].flags = static_cast<uint8_t>(r.position);
             free_constraint_ids_.push_back(r.a);
             break;
@@ -601,6 +619,12 @@ RequirementId Model::add_requirement(RequirementInfo info, Template tmpl) {
                               : tmpl.tuples == TupleKind::Fixed ? tmpl.cps.size()
                                                                  : 2;
     if (tmpl.patterns.empty()) fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("requirement '{}' has no constraint", info.name));
+    // A constraint names its pattern in a byte and its requirement in 32 bits.
+    if (tmpl.patterns.size() > kMaxPatterns)
+        fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("requirement '{}' has {} constraints (at most {})", info.name,
+                                                      tmpl.patterns.size(), kMaxPatterns));
+    if (requirements_.size() >= static_cast<size_t>(INT32_MAX))
+        fail(MIEN_ERROR_INVALID_ARGUMENT, "the model has given out every requirement id");
     for (const auto& p : tmpl.patterns) {
         if (p.arity < 1 || p.arity > 4)
             fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("requirement '{}': a constraint has 1 to 4 variables", info.name));
@@ -675,7 +699,7 @@ std::vector<ConstraintId> Model::constraints_of_requirement(RequirementId id) co
     for (const TupleTable& table : requirements_[static_cast<size_t>(id)].tuples)
         for (const auto [key, list] : table)
             for (ConstraintId k : list)
-                if (constraints_[k].alive) out.push_back(k);
+                if (cores_[k].alive()) out.push_back(k);
     std::sort(out.begin(), out.end());
     return out;
 }
@@ -833,7 +857,7 @@ TupleTable& Model::tuple_table(RequirementId id, size_t slot) {
 
 bool Model::tuple_alive(const TupleTable& table, size_t index) const {
     for (ConstraintId k : table.constraints(index))
-        if (!constraints_[k].alive) return false;
+        if (!cores_[k].alive()) return false;
     return true;
 }
 
@@ -937,10 +961,13 @@ ConstraintId Model::instantiate(const ConstraintPattern& p, const TupleKey& tupl
     const Template& t = requirements_[static_cast<size_t>(req)].tmpl;
     // A fixed template's tuple is its own CPs; the key names only the first two.
     auto cp_at = [&](uint8_t i) { return t.tuples == TupleKind::Fixed ? t.cps[i] : i == 0 ? tuple.first : tuple.second; };
-    return add_constraint(mien::instantiate(p, req, [&](Slot slot) {
-        const ControlPoint& point = cp(cp_at(slot.cp));
-        return slot.kind == VarKind::Time ? point.time_var : point.value_var;
-    }));
+    const auto pattern = static_cast<uint8_t>(&p - t.patterns.data());
+    return add_constraint(mien::instantiate(p, req,
+                                            [&](Slot slot) {
+                                                const ControlPoint& point = cp(cp_at(slot.cp));
+                                                return slot.kind == VarKind::Time ? point.time_var : point.value_var;
+                                            }),
+                          pattern);
 }
 
 void Model::clear_changed_channels() { changed_channels_.clear(); }

@@ -118,10 +118,12 @@ public:
     void resort_channel(ChannelId c);
 
     // ---- constraints ----
-    ConstraintId add_constraint(const Constraint& c);
-    void remove_constraint(ConstraintId id);
-    size_t constraint_count() const { return constraints_.size(); }
-    const Constraint& constraint(ConstraintId id) const { return constraints_[id]; }
+    // Every constraint comes from a requirement's pattern or is a channel's key ordering: the
+    // model keeps only its packed core and which pattern it came from, and builds the full
+    // constraint from them when asked (a stored copy was 64 bytes per constraint, three per key).
+    size_t constraint_count() const { return cores_.size(); }
+    // A removed constraint comes back with alive false and only its kind and variables.
+    Constraint constraint(ConstraintId id) const;
     // The packed form propagation reads (constraint.hpp).
     const ConstraintCore& core(ConstraintId id) const { return cores_[id]; }
     std::span<const ConstraintId> constraints_of(VarId v) const { return var_constraints_[v].view(); }
@@ -192,8 +194,7 @@ private:
     bool logs_channel(ChannelId c) const {
         return changing() && static_cast<size_t>(c) < checkpoints_.back().channels;
     }
-    bool logs_constraint(ConstraintId k) const { return changing() && k < checkpoints_.back().constraints; }
-    bool logs_requirement(RequirementId r) const {
+        bool logs_requirement(RequirementId r) const {
         return changing() && static_cast<size_t>(r) < checkpoints_.back().requirements;
     }
     bool logs_cp(CpId id) const { return changing() && static_cast<size_t>(id) < checkpoints_.back().cps; }
@@ -201,6 +202,11 @@ private:
     void on_undo(const UndoLog::Record& record) { undo_.record(record); }
     void undo_record(const UndoLog::Record& record);
 
+    // A constraint made from pattern `pattern` of its requirement (any pattern for the key
+    // ordering), and one taken away.
+    ConstraintId add_constraint(const Constraint& c, uint8_t pattern);
+    void remove_constraint(ConstraintId id);
+    Interval ordering_gap() const;
     VarId new_var(VarKind kind, CpId cp, double exact);
     void free_var(VarId v);
     void detach_cp(CpId id);  // the CP leaves its channel (its id stays taken)
@@ -246,8 +252,8 @@ private:
     std::vector<Channel> channels_;
     ChunkedArray<ControlPoint> cps_;  // indexed by CpId; removed ones have channel -1
     ChunkedArray<Variable> vars_;
-    ChunkedArray<Constraint> constraints_;
-    ChunkedArray<ConstraintCore> cores_;  // parallel to constraints_
+    ChunkedArray<ConstraintCore> cores_;  // indexed by ConstraintId
+    ChunkedArray<uint8_t> patterns_;      // parallel: the pattern of its requirement's template
     ChunkedArray<ConstraintList> var_constraints_;
     std::vector<ConstraintId> free_constraint_ids_;
     // The free list's entries below this were freed before the outermost change began (its
