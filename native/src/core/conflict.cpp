@@ -206,7 +206,7 @@ std::vector<RequirementId> minimal_conflict(const Model& model, const std::vecto
             RequirementId r = model.constraint(c).requirement;
             return r == kBuiltinOrdering || on.count(r) > 0;
         });
-        for (VarId v : free_vars) store.init(v, model.var(v).base_lo, model.var(v).base_hi);
+        for (VarId v : free_vars) store.init(v, model.base_lo(v), model.base_hi(v));
         for (const auto& [v, value] : set_values) store.init(v, value, value);
         for (VarId v : free_vars) propagator.enqueue_var(v);
         for (const auto& [v, value] : set_values) propagator.enqueue_var(v);

@@ -15,7 +15,7 @@ namespace mien {
 
 class ConstraintList {
 public:
-    static constexpr uint32_t kInline = 6;
+    static constexpr uint32_t kInline = 5;
 
     ConstraintList() = default;
     ConstraintList(const ConstraintList& other) { assign(other); }
@@ -37,28 +37,31 @@ public:
     ~ConstraintList() { release(); }
 
     const ConstraintId* begin() const { return data(); }
-    const ConstraintId* end() const { return data() + size_; }
-    uint32_t size() const { return size_; }
-    bool empty() const { return size_ == 0; }
-    std::span<const ConstraintId> view() const { return {data(), size_}; }
+    const ConstraintId* end() const { return data() + size(); }
+    uint32_t size() const { return size_ & ~kOnHeap; }
+    bool empty() const { return size() == 0; }
+    std::span<const ConstraintId> view() const { return {data(), size()}; }
     bool contains(ConstraintId id) const { return std::find(begin(), end(), id) != end(); }
 
     void push_back(ConstraintId id) {
-        if (size_ == capacity_) grow();
-        data()[size_++] = id;
+        if (size() == capacity()) grow();
+        data()[size()] = id;
+        ++size_;
     }
     // Remove one occurrence: the last entry takes its place. Returns where it was, or -1 if
     // absent.
     int32_t erase(ConstraintId id) {
         ConstraintId* d = data();
-        ConstraintId* it = std::find(d, d + size_, id);
-        if (it == d + size_) return -1;
-        *it = d[--size_];
+        ConstraintId* last = d + size();
+        ConstraintId* it = std::find(d, last, id);
+        if (it == last) return -1;
+        *it = *(last - 1);
+        --size_;
         return static_cast<int32_t>(it - d);
     }
     // Undo erase(id) that returned `position`: the list is exactly as before it.
     void unerase(ConstraintId id, int32_t position) {
-        if (static_cast<uint32_t>(position) == size_) {
+        if (static_cast<uint32_t>(position) == size()) {
             push_back(id);
             return;
         }
@@ -68,47 +71,56 @@ public:
     void pop_back() { --size_; }
 
 private:
-    bool on_heap() const { return capacity_ > kInline; }
-    ConstraintId* data() { return on_heap() ? heap_ : inline_; }
-    const ConstraintId* data() const { return on_heap() ? heap_ : inline_; }
+    // Inline, words_ hold the ids. On the heap (the top bit of size_ set), words_[0] holds the
+    // capacity and words_[1..3) the pointer: 24 bytes in all, 8 less than with a pointer member
+    // and its alignment, for two variables per key.
+    static constexpr uint32_t kOnHeap = 1u << 31;
+
+    bool on_heap() const { return size_ & kOnHeap; }
+    uint32_t capacity() const { return on_heap() ? words_[0] : kInline; }
+    ConstraintId* heap() const {
+        ConstraintId* p;
+        std::memcpy(&p, &words_[1], sizeof p);
+        return p;
+    }
+    void set_heap(ConstraintId* p, uint32_t room) {
+        words_[0] = room;
+        std::memcpy(&words_[1], &p, sizeof p);
+        size_ |= kOnHeap;
+    }
+    ConstraintId* data() { return on_heap() ? heap() : words_; }
+    const ConstraintId* data() const { return on_heap() ? heap() : words_; }
 
     void grow() {
-        const uint32_t capacity = capacity_ * 2;
-        auto* bigger = new ConstraintId[capacity];
-        std::memcpy(bigger, data(), size_ * sizeof(ConstraintId));
+        const uint32_t n = size();
+        const uint32_t room = capacity() * 2;
+        auto* bigger = new ConstraintId[room];
+        std::memcpy(bigger, data(), n * sizeof(ConstraintId));
         release();
-        heap_ = bigger;
-        capacity_ = capacity;
+        size_ = n;
+        set_heap(bigger, room);
     }
     void release() {
-        if (on_heap()) delete[] heap_;
-        capacity_ = kInline;
+        if (on_heap()) delete[] heap();
+        size_ &= ~kOnHeap;
     }
+    // Into a list holding nothing.
     void assign(const ConstraintList& other) {
-        size_ = other.size_;
-        if (other.on_heap()) {
-            heap_ = new ConstraintId[other.capacity_];
-            capacity_ = other.capacity_;
-        }
-        std::memcpy(data(), other.data(), size_ * sizeof(ConstraintId));
+        const uint32_t n = other.size();
+        size_ = n;
+        if (other.on_heap()) set_heap(new ConstraintId[other.capacity()], other.capacity());
+        std::memcpy(data(), other.data(), n * sizeof(ConstraintId));
     }
     void steal(ConstraintList& other) {
         size_ = other.size_;
-        capacity_ = other.capacity_;
-        if (other.on_heap()) heap_ = other.heap_;
-        else std::memcpy(inline_, other.inline_, size_ * sizeof(ConstraintId));
+        std::memcpy(words_, other.words_, sizeof words_);
         other.size_ = 0;
-        other.capacity_ = kInline;
     }
 
     uint32_t size_ = 0;
-    uint32_t capacity_ = kInline;
-    union {
-        ConstraintId inline_[kInline];
-        ConstraintId* heap_;
-    };
+    ConstraintId words_[kInline] = {};
 };
 
-static_assert(sizeof(ConstraintList) == 32);
+static_assert(sizeof(ConstraintList) == 24);
 
 }  // namespace mien

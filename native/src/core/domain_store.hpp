@@ -87,12 +87,12 @@ private:
 
 inline int64_t DomainStore::default_lo(VarId v) const {
     const Variable& var = model_->var(v);
-    return fallback_ == Default::Base ? var.base_lo : var.value;
+    return fallback_ == Default::Base ? model_->base_lo(v) : var.value;
 }
 
 inline int64_t DomainStore::default_hi(VarId v) const {
     const Variable& var = model_->var(v);
-    return fallback_ == Default::Base ? var.base_hi : var.value;
+    return fallback_ == Default::Base ? model_->base_hi(v) : var.value;
 }
 
 inline void DomainStore::touch(VarId v) {

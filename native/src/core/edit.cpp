@@ -29,8 +29,8 @@ Edit::Edit(Model& model, std::vector<CpId> grabbed, BlockingPolicy policy, Bands
     policy_ = policy;
     collect_free(policy);
     if (policy.flags & MIEN_BLOCK_KEEP_VIOLATIONS) leave_out_violated();
-    for (VarId v : set_vars_) store_.init(v, model.var(v).base_lo, model.var(v).base_hi);
-    for (VarId v : free_vars_) store_.init(v, model.var(v).base_lo, model.var(v).base_hi);
+    for (VarId v : set_vars_) store_.init(v, model.base_lo(v), model.base_hi(v));
+    for (VarId v : free_vars_) store_.init(v, model.base_lo(v), model.base_hi(v));
     for (VarId v : set_vars_) propagator_.enqueue_var(v);
     for (VarId v : free_vars_) propagator_.enqueue_var(v);
     ConstraintId failed = propagator_.run(store_);

@@ -48,7 +48,7 @@ ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>
                 int64_t& index = values[it->second.slot].second;
                 const int64_t was = index;
                 for (int64_t to : {was + step, was - step}) {
-                    if (to < model.var(v).base_lo || to > model.var(v).base_hi) continue;
+                    if (to < model.base_lo(v) || to > model.base_hi(v)) continue;
                     index = to;
                     if (meets(v)) return std::pair{v, was};
                 }
@@ -92,8 +92,7 @@ ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>
         if (const auto moved = step_to(model.constraint(c), [&](VarId) { return holds(c); })) {
             const auto [v, was] = *moved;
             int64_t& index = values[result.at(v).slot].second;
-            const Variable& var = model.var(v);
-            unmet.way_out = index > was ? Restriction{v, index, var.base_hi} : Restriction{v, var.base_lo, index};
+            unmet.way_out = index > was ? Restriction{v, index, model.base_hi(v)} : Restriction{v, model.base_lo(v), index};
             index = was;
         }
         out.unmet.push_back(unmet);

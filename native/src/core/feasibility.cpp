@@ -31,8 +31,7 @@ ConstraintId Feasibility::refresh() {
             stack.pop_back();
             if (!seen.insert(v).second) continue;
             if (!model_.var(v).alive) continue;
-            const Variable& var = model_.var(v);
-            store_.init(v, var.base_lo, var.base_hi);
+            store_.init(v, model_.base_lo(v), model_.base_hi(v));
             for (ConstraintId c : model_.constraints_of(v)) {
                 propagator_.enqueue(c);
                 const Constraint& k = model_.constraint(c);

@@ -14,6 +14,8 @@ namespace {
 bool finite(double x) { return std::isfinite(x); }
 
 constexpr size_t kMaxPatterns = 256;
+// A variable names its CP in 32 bits.
+constexpr CpId kMaxCps = INT32_MAX;
 
 }  // namespace
 
@@ -30,6 +32,8 @@ Model::Model(ModelOptions options) : options_(options) {
         fail(MIEN_ERROR_INVALID_ARGUMENT, "min_gap must be a non-negative number");
     time_grid_ = Grid(options_.time_step);
     value_grid_ = Grid(options_.value_step);
+    time_base_lo_ = time_grid_.ceil_index(options_.time_min);
+    time_base_hi_ = time_grid_.floor_index(options_.time_max);
 }
 
 // ---- changes that can be taken back ---------------------------------------------------------
@@ -103,6 +107,8 @@ ChannelId Model::add_channel(const std::string& name, double vmin, double vmax, 
     ch.value_min = vmin;
     ch.value_max = vmax;
     ch.neutral = std::clamp(neutral, vmin, vmax);
+    ch.base_lo = value_grid_.ceil_index(vmin);
+    ch.base_hi = value_grid_.floor_index(vmax);
     channels_.push_back(std::move(ch));
     ordering_.emplace_back();
     return static_cast<ChannelId>(channels_.size()) - 1;
@@ -118,18 +124,9 @@ VarId Model::new_var(VarKind kind, CpId cp, double exact) {
     fail_if_injected();
     Variable v;
     v.kind = kind;
-    v.cp = cp;
+    v.cp = static_cast<int32_t>(cp);
     v.exact = exact;
-    const Grid& g = grid(kind);
-    v.value = g.nearest_index(exact);
-    if (kind == VarKind::Time) {
-        v.base_lo = g.ceil_index(options_.time_min);
-        v.base_hi = g.floor_index(options_.time_max);
-    } else {
-        const Channel& ch = channels_[cps_[static_cast<size_t>(cp)].channel];
-        v.base_lo = g.ceil_index(ch.value_min);
-        v.base_hi = g.floor_index(ch.value_max);
-    }
+    v.value = grid(kind).nearest_index(exact);
     if (!free_var_ids_.empty()) {
         const VarId id = free_var_ids_.back();
         free_var_ids_.pop_back();
@@ -307,7 +304,8 @@ std::vector<CpId> Model::set_cps(ChannelId c, std::span<const double> times, std
     ids.reserve(times.size());
     for (size_t i = 0; i < times.size(); ++i) {
         CpId id = static_cast<CpId>(cps_.size());
-        cps_.push_back(ControlPoint{id, c, 0, 0});
+        if (id >= kMaxCps) fail(MIEN_ERROR_INVALID_ARGUMENT, "the model has given out every key id");
+        cps_.push_back(ControlPoint{c, 0, 0});
         VarId tv = new_var(VarKind::Time, id, times[i]);
         VarId vv = new_var(VarKind::Value, id, values[i]);
         cps_.back().time_var = tv;
@@ -337,7 +335,8 @@ CpId Model::insert_cp(ChannelId c, double time, double value) {
              fmt::format("channel '{}' already has a key at frame {}", ch.name, time_grid_.value(t)));
     const int32_t index = static_cast<int32_t>(it - list.begin());
     CpId id = static_cast<CpId>(cps_.size());
-    cps_.push_back(ControlPoint{id, c, 0, 0});
+    if (id >= kMaxCps) fail(MIEN_ERROR_INVALID_ARGUMENT, "the model has given out every key id");
+    cps_.push_back(ControlPoint{c, 0, 0});
     VarId tv = new_var(VarKind::Time, id, time);
     VarId vv = new_var(VarKind::Value, id, value);
     cps_.back().time_var = tv;

@@ -33,23 +33,23 @@ struct ModelOptions {
 struct Channel {
     std::string name;
     double value_min = 0, value_max = 1, neutral = 0;
+    int64_t base_lo = 0, base_hi = 0;  // [value_min, value_max] as value grid indices
     std::vector<CpId> cps;  // ordered by time
 };
 
+// A CP's id is its index in the model (Model::cp).
 struct ControlPoint {
-    CpId id = -1;
     ChannelId channel = -1;
     VarId time_var = 0, value_var = 0;
 };
 
+// Its own domain follows from its kind and its CP's channel (Model::base_lo, base_hi).
 struct Variable {
     VarKind kind = VarKind::Value;
     bool alive = true;
-    CpId cp = -1;
-    int64_t value = 0;    // grid index of the current value
-    double exact = 0;     // the current value as given (may lie between grid points)
-    int64_t base_lo = 0;  // grid indices of the variable's own domain
-    int64_t base_hi = 0;
+    int32_t cp = -1;    // a CpId: the model gives out fewer than 2^31
+    int64_t value = 0;  // grid index of the current value
+    double exact = 0;   // the current value as given (may lie between grid points)
 };
 
 struct Requirement {
@@ -112,6 +112,20 @@ public:
     // ---- variables ----
     size_t var_count() const { return vars_.size(); }
     const Variable& var(VarId v) const { return vars_[v]; }
+    // Grid indices of a variable's own domain: the time domain, or its channel's value range
+    // (a removed CP's value variable: [0, 0]).
+    int64_t base_lo(VarId v) const {
+        const Variable& x = vars_[v];
+        if (x.kind == VarKind::Time) return time_base_lo_;
+        const ChannelId c = cps_[static_cast<size_t>(x.cp)].channel;
+        return c >= 0 ? channels_[static_cast<size_t>(c)].base_lo : 0;
+    }
+    int64_t base_hi(VarId v) const {
+        const Variable& x = vars_[v];
+        if (x.kind == VarKind::Time) return time_base_hi_;
+        const ChannelId c = cps_[static_cast<size_t>(x.cp)].channel;
+        return c >= 0 ? channels_[static_cast<size_t>(c)].base_hi : 0;
+    }
     // Set the current value of a variable from a grid index (the exact value follows).
     void assign(VarId v, int64_t index);
     // Re-sort a channel's CP list after times changed (kept sorted by the ordering constraints).
@@ -249,6 +263,7 @@ private:
 
     ModelOptions options_;
     Grid time_grid_, value_grid_;
+    int64_t time_base_lo_ = 0, time_base_hi_ = 0;  // [time_min, time_max] as grid indices
     std::vector<Channel> channels_;
     ChunkedArray<ControlPoint> cps_;  // indexed by CpId; removed ones have channel -1
     ChunkedArray<Variable> vars_;

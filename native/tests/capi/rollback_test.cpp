@@ -89,7 +89,7 @@ std::string dump(mien_model* h) {
     for (VarId v = 0; v < m.var_count(); ++v) {
         const Variable& x = m.var(v);
         o += fmt::format("var {} {} cp{} {} {} [{}, {}] {}:", v, x.kind == VarKind::Time ? "t" : "v", x.cp, x.value,
-                         x.exact, x.base_lo, x.base_hi, x.alive);
+                         x.exact, m.base_lo(v), m.base_hi(v), x.alive);
         for (ConstraintId k : m.constraints_of(v)) o += fmt::format(" {}", k);
         o += "\n";
     }

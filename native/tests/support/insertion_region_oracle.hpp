@@ -39,7 +39,7 @@ inline std::vector<std::pair<double, Interval>> insertion_region_by_copies(const
         for (CpId q = first_new; q < trial.cp_id_limit(); ++q) {
             if (!trial.valid_cp(q)) continue;
             const VarId v = trial.cp(q).value_var;
-            store.init(v, trial.var(v).base_lo, trial.var(v).base_hi);
+            store.init(v, trial.base_lo(v), trial.base_hi(v));
             propagator.enqueue_var(v);
             propagator.enqueue_var(trial.cp(q).time_var);
         }
