@@ -150,19 +150,38 @@ void BM_LocalAddRemove(benchmark::State& state) {
     state.counters["ops_per_iteration"] = 2;
 }
 
-// A set of one requirement on one channel, withdrawn and posed again.
-void BM_WithdrawPose(benchmark::State& state) {
+// A cached take with the one-channel set loaded.
+Take& take_with_jaw_set(benchmark::State& state) {
     Take& take = cached_take(static_cast<int>(state.range(0)));
     static std::map<mien_model*, bool> loaded;
     if (!loaded[take.m]) {
         expect_ok(mien_requirements_load_string(take.m, kJawSet, "jaw.toml"), &state, "jaw set");
         loaded[take.m] = true;
     }
+    return take;
+}
+
+// A set of one requirement on one channel, withdrawn and posed again.
+void BM_WithdrawPose(benchmark::State& state) {
+    Take& take = take_with_jaw_set(state);
     for (auto _ : state) {
         expect_ok(mien_set_posed(take.m, "jaw", 0), &state, "withdraw");
         expect_ok(mien_set_posed(take.m, "jaw", 1), &state, "pose");
     }
     state.counters["ops_per_iteration"] = 2;
+}
+
+// The same, one half timed: withdrawing (posed = 0) or posing (posed = 1).
+void BM_WithdrawOrPose(benchmark::State& state) {
+    Take& take = take_with_jaw_set(state);
+    const int timed = static_cast<int>(state.range(1));
+    for (auto _ : state) {
+        for (const int posed : {0, 1}) {
+            if (posed != timed) state.PauseTiming();
+            expect_ok(mien_set_posed(take.m, "jaw", posed), &state, posed ? "pose" : "withdraw");
+            if (posed != timed) state.ResumeTiming();
+        }
+    }
 }
 
 // 10,000 random cycles (insert, remove, a one-key change, a local constraint added and
@@ -224,6 +243,10 @@ BENCHMARK(BM_LoadTake)->Arg(1000)->Arg(2000)->Arg(4000)->Unit(benchmark::kMillis
 BENCHMARK(BM_InsertRemove)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LocalAddRemove)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_WithdrawPose)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_WithdrawOrPose)
+    ->ArgsProduct({{1000, 4000, 16000}, {0, 1}})
+    ->ArgNames({"n", "posed"})
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ManyCycles)->Arg(1000)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 BENCHMARK_MAIN();
