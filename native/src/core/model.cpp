@@ -511,6 +511,8 @@ ConstraintId Model::add_constraint(const Constraint& c, uint8_t pattern) {
     const ConstraintCore core = ConstraintCore::on_grids(
         c, [&](VarId v) { return vars_[v].kind == VarKind::Time; }, [&](VarId v) -> const Grid& { return grid_of(v); });
     ConstraintId id;
+    UndoLog::Op unlink = UndoLog::Op::Unlink;
+    uint8_t old_flags = 0;
     if (!free_constraint_ids_.empty()) {
         id = free_constraint_ids_.back();
         free_constraint_ids_.pop_back();
@@ -518,8 +520,8 @@ ConstraintId Model::add_constraint(const Constraint& c, uint8_t pattern) {
             // Freed before the change began: a dead slot shows only its core's flags, so the
             // rest of it need not be kept.
             untouched_free_constraints_ = free_constraint_ids_.size();
-            if (changing())
-                on_undo(UndoLog::Record{.op = UndoLog::Op::FreeReused, .a = id, .position = cores_[id].flags});
+            unlink = UndoLog::Op::FreeReused;
+            old_flags = cores_[id].flags;
         } else if (changing()) {
             // Freed during this change, which may yet revive it: keep all of it.
             on_undo([id, old_core = cores_[id], old_pattern = patterns_[id]](Model& m) {
@@ -535,12 +537,14 @@ ConstraintId Model::add_constraint(const Constraint& c, uint8_t pattern) {
         cores_.push_back(core);
         patterns_.push_back(pattern);
     }
+    // One record for the slot and the lists: it names each list only once the id is in it.
+    if (changing()) on_undo(UndoLog::Record{.op = unlink, .a = id, .position = old_flags});
     for (int i = 0; i < c.arity; ++i) {
         const VarId v = c.vars[i];
         auto& list = var_constraints_[v];
         if (list.contains(id)) continue;
         list.push_back(id);
-        if (logs_var(v)) on_undo(UndoLog::Record{.op = UndoLog::Op::UnlinkLast, .a = v});
+        if (logs_var(v)) undo_.last().b |= 1u << i;
     }
     ++alive_constraints_;
     journal_.added.push_back(id);
@@ -574,19 +578,22 @@ void Model::undo_record(const UndoLog::Record& r) {
             vars_[r.a].value = r.index;
             vars_[r.a].exact = r.exact;
             break;
-        case UndoLog::Op::UnlinkLast:
-            var_constraints_[r.a].pop_back();
+        case UndoLog::Op::Unlink:
+        case UndoLog::Op::FreeReused: {
+            const ConstraintCore& k = cores_[r.a];
+            for (int i = k.arity - 1; i >= 0; --i)
+                if (r.b & (1u << i)) var_constraints_[k.vars[i]].pop_back();
+            if (r.op == UndoLog::Op::Unlink) break;
+            cores_[r.a].flags = static_cast<uint8_t>(r.position);
+            free_constraint_ids_.push_back(r.a);
             break;
+        }
         case UndoLog::Op::Relink:
             var_constraints_[r.a].unerase(r.b, r.position);
             break;
         case UndoLog::Op::ReviveConstraint:
             free_constraint_ids_.pop_back();
             cores_[r.a].flags |= ConstraintCore::kAlive;
-            break;
-        case UndoLog::Op::FreeReused:
-            cores_[r.a].flags = static_cast<uint8_t>(r.position);
-            free_constraint_ids_.push_back(r.a);
             break;
     }
 }

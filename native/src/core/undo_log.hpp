@@ -16,6 +16,8 @@
 #include <utility>
 #include <vector>
 
+#include "core/chunked_array.hpp"
+
 namespace mien {
 
 class Model;
@@ -28,10 +30,10 @@ public:
     enum class Op : uint8_t {
         Closure,          // closures_[a]
         AssignValue,      // variable a back to grid index `index` and exact value `exact`
-        UnlinkLast,       // variable a's constraint list drops its last entry
+        Unlink,           // constraint a leaves the lists of its slots' variables in mask b (it is last there)
         Relink,           // constraint b back into variable a's list at `position`
         ReviveConstraint, // constraint a alive again (it has no expression)
-        FreeReused,       // constraint a, added in a free slot, dead again with core flags `position`
+        FreeReused,       // constraint a, added in a free slot: Unlink, then dead again with core flags `position`
     };
     struct Record {
         Op op = Op::Closure;
@@ -51,7 +53,7 @@ public:
     // A copy of a model is a new model: it starts with nothing to undo.
     UndoLog(const UndoLog&) {}
     UndoLog& operator=(const UndoLog&) {
-        records_.clear();
+        records_ = {};
         closures_.clear();
         return *this;
     }
@@ -64,6 +66,8 @@ public:
         records_.push_back(Record{Op::Closure, static_cast<uint32_t>(closures_.size() - 1)});
     }
     Mark mark() const { return {records_.size(), closures_.size()}; }
+    // The newest record (not a closure), to complete what it says as the change proceeds.
+    Record& last() { return records_.back(); }
 
     // Replays the inverses recorded after `mark`, newest first, and forgets them: closures are
     // called, the other records go to replay(record).
@@ -71,7 +75,7 @@ public:
     void undo_to(Mark mark, Model& model, Replay&& replay) {
         while (records_.size() > mark.records) {
             const Record r = records_.back();
-            records_.pop_back();
+            records_.truncate(records_.size() - 1);
             if (r.op != Op::Closure) {
                 replay(r);
                 continue;
@@ -84,15 +88,18 @@ public:
     // Forgets the inverses recorded after `mark` (the change succeeded). A log that grew
     // large for one big change gives its memory back.
     void drop_to(Mark mark) {
-        records_.resize(mark.records);
+        records_.truncate(mark.records);
         closures_.resize(mark.closures);
-        if (mark.records == 0 && records_.capacity() > kKeptCapacity) std::vector<Record>().swap(records_);
         if (mark.closures == 0 && closures_.capacity() > kKeptCapacity) std::vector<Inverse>().swap(closures_);
     }
 
 private:
     static constexpr size_t kKeptCapacity = 4096;
-    std::vector<Record> records_;
+    // In blocks of 32 KB: a change that records tens of thousands (a requirement posed on a
+    // long channel) neither copies the log as it grows nor maps fresh pages for it (a doubling
+    // vector given back after each change did both, nearly half the time of posing), and the
+    // blocks go back when the change ends.
+    ChunkedArray<Record, 10> records_;
     std::vector<Inverse> closures_;
 };
 
