@@ -1,6 +1,7 @@
 #include "core/model.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -11,6 +12,10 @@ namespace mien {
 namespace {
 
 bool finite(double x) { return std::isfinite(x); }
+
+constexpr size_t kMaxPatterns = 256;
+// A variable names its CP in 32 bits.
+constexpr CpId kMaxCps = INT32_MAX;
 
 }  // namespace
 
@@ -27,17 +32,20 @@ Model::Model(ModelOptions options) : options_(options) {
         fail(MIEN_ERROR_INVALID_ARGUMENT, "min_gap must be a non-negative number");
     time_grid_ = Grid(options_.time_step);
     value_grid_ = Grid(options_.value_step);
+    time_base_lo_ = time_grid_.ceil_index(options_.time_min);
+    time_base_hi_ = time_grid_.floor_index(options_.time_max);
 }
 
 // ---- changes that can be taken back ---------------------------------------------------------
 
 void Model::begin_change() {
+    if (!changing()) untouched_free_constraints_ = free_constraint_ids_.size();
     Checkpoint c;
-    c.log = undo_.size();
+    c.log = undo_.mark();
     c.channels = channels_.size();
     c.cps = cps_.size();
     c.vars = vars_.size();
-    c.constraints = constraints_.size();
+    c.constraints = cores_.size();
     c.requirements = requirements_.size();
     c.alive_constraints = alive_constraints_;
     c.auto_align = auto_align_;
@@ -50,7 +58,7 @@ void Model::begin_change() {
 }
 
 void Model::keep_change() {
-    const size_t mark = checkpoints_.back().log;
+    const UndoLog::Mark mark = checkpoints_.back().log;
     checkpoints_.pop_back();
     // An outer change may still be taken back, and needs what this one recorded.
     if (checkpoints_.empty()) undo_.drop_to(mark);
@@ -59,15 +67,15 @@ void Model::keep_change() {
 void Model::roll_back_change() {
     Checkpoint c = std::move(checkpoints_.back());
     checkpoints_.pop_back();
-    undo_.undo_to(c.log, *this);
+    undo_.undo_to(c.log, *this, [this](const UndoLog::Record& r) { undo_record(r); });
     auto truncate = [](auto& v, size_t n) { v.erase(v.begin() + static_cast<std::ptrdiff_t>(n), v.end()); };
     truncate(channels_, c.channels);
     truncate(ordering_, c.channels);
     cps_.truncate(c.cps);
     vars_.truncate(c.vars);
     var_constraints_.truncate(c.vars);
-    constraints_.truncate(c.constraints);
     cores_.truncate(c.constraints);
+    patterns_.truncate(c.constraints);
     requirements_.truncate(c.requirements);
     alive_constraints_ = c.alive_constraints;
     auto_align_ = c.auto_align;
@@ -99,6 +107,8 @@ ChannelId Model::add_channel(const std::string& name, double vmin, double vmax, 
     ch.value_min = vmin;
     ch.value_max = vmax;
     ch.neutral = std::clamp(neutral, vmin, vmax);
+    ch.base_lo = value_grid_.ceil_index(vmin);
+    ch.base_hi = value_grid_.floor_index(vmax);
     channels_.push_back(std::move(ch));
     ordering_.emplace_back();
     return static_cast<ChannelId>(channels_.size()) - 1;
@@ -114,18 +124,9 @@ VarId Model::new_var(VarKind kind, CpId cp, double exact) {
     fail_if_injected();
     Variable v;
     v.kind = kind;
-    v.cp = cp;
+    v.cp = static_cast<int32_t>(cp);
     v.exact = exact;
-    const Grid& g = grid(kind);
-    v.value = g.nearest_index(exact);
-    if (kind == VarKind::Time) {
-        v.base_lo = g.ceil_index(options_.time_min);
-        v.base_hi = g.floor_index(options_.time_max);
-    } else {
-        const Channel& ch = channels_[cps_[static_cast<size_t>(cp)].channel];
-        v.base_lo = g.ceil_index(ch.value_min);
-        v.base_hi = g.floor_index(ch.value_max);
-    }
+    v.value = grid(kind).nearest_index(exact);
     if (!free_var_ids_.empty()) {
         const VarId id = free_var_ids_.back();
         free_var_ids_.pop_back();
@@ -214,7 +215,7 @@ void Model::erase_ordering(ChannelId c, int32_t position) {
 
 void Model::note_journal() {
     const size_t entries = journal_.added.size() + journal_.loosened.size();
-    if (entries <= (vars_.size() + constraints_.size()) / 8 + 4096) return;
+    if (entries <= (vars_.size() + cores_.size()) / 8 + 4096) return;
     journal_.clear();
     journal_.overflowed = true;
 }
@@ -248,10 +249,7 @@ void Model::fail_if_injected() {
 void Model::assign(VarId v, int64_t index) {
     fail_if_injected();
     if (logs_var(v))
-        on_undo([v, value = vars_[v].value, exact = vars_[v].exact](Model& m) {
-            m.vars_[v].value = value;
-            m.vars_[v].exact = exact;
-        });
+        on_undo(UndoLog::Record{.op = UndoLog::Op::AssignValue, .a = v, .index = vars_[v].value, .exact = vars_[v].exact});
     vars_[v].value = index;
     vars_[v].exact = grid_of(v).value(index);
 }
@@ -306,7 +304,8 @@ std::vector<CpId> Model::set_cps(ChannelId c, std::span<const double> times, std
     ids.reserve(times.size());
     for (size_t i = 0; i < times.size(); ++i) {
         CpId id = static_cast<CpId>(cps_.size());
-        cps_.push_back(ControlPoint{id, c, 0, 0});
+        if (id >= kMaxCps) fail(MIEN_ERROR_INVALID_ARGUMENT, "the model has given out every key id");
+        cps_.push_back(ControlPoint{c, 0, 0});
         VarId tv = new_var(VarKind::Time, id, times[i]);
         VarId vv = new_var(VarKind::Value, id, values[i]);
         cps_.back().time_var = tv;
@@ -336,7 +335,8 @@ CpId Model::insert_cp(ChannelId c, double time, double value) {
              fmt::format("channel '{}' already has a key at frame {}", ch.name, time_grid_.value(t)));
     const int32_t index = static_cast<int32_t>(it - list.begin());
     CpId id = static_cast<CpId>(cps_.size());
-    cps_.push_back(ControlPoint{id, c, 0, 0});
+    if (id >= kMaxCps) fail(MIEN_ERROR_INVALID_ARGUMENT, "the model has given out every key id");
+    cps_.push_back(ControlPoint{c, 0, 0});
     VarId tv = new_var(VarKind::Time, id, time);
     VarId vv = new_var(VarKind::Value, id, value);
     cps_.back().time_var = tv;
@@ -454,9 +454,9 @@ void Model::add_ordering(ChannelId c, int32_t index) {
     k.arity = 2;
     k.vars[0] = cp(list[static_cast<size_t>(index)]).time_var;
     k.vars[1] = cp(list[static_cast<size_t>(index - 1)]).time_var;
-    k.allowed = {options_.min_gap > 0 ? options_.min_gap : options_.time_step, kInf};
+    k.allowed = ordering_gap();
     k.requirement = kBuiltinOrdering;
-    ConstraintId id = add_constraint(k);
+    ConstraintId id = add_constraint(k, 0);
     insert_ordering(c, index - 1, id);
 }
 
@@ -473,7 +473,31 @@ void Model::rebuild_ordering(ChannelId c) {
 
 // ---- constraints ---------------------------------------------------------------------------
 
-ConstraintId Model::add_constraint(const Constraint& c) {
+Interval Model::ordering_gap() const { return {options_.min_gap > 0 ? options_.min_gap : options_.time_step, kInf}; }
+
+Constraint Model::constraint(ConstraintId id) const {
+    const ConstraintCore& core = cores_[id];
+    Constraint c;
+    c.kind = core.kind;
+    c.arity = core.arity;
+    c.alive = core.alive();
+    c.vars = core.vars;
+    c.requirement = core.requirement;
+    if (!c.alive) {
+        c.allowed = core.allowed();
+        return c;
+    }
+    if (c.requirement == kBuiltinOrdering) {
+        c.allowed = ordering_gap();
+        return c;
+    }
+    const ConstraintPattern& p = requirements_[static_cast<size_t>(c.requirement)].tmpl.patterns[patterns_[id]];
+    c.allowed = p.allowed;
+    c.expr = p.expr;
+    return c;
+}
+
+ConstraintId Model::add_constraint(const Constraint& c, uint8_t pattern) {
     fail_if_injected();
     if (c.arity < 1 || c.arity > 4) fail(MIEN_ERROR_INVALID_ARGUMENT, "a constraint has 1 to 4 variables");
     for (int i = 0; i < c.arity; ++i)
@@ -487,29 +511,40 @@ ConstraintId Model::add_constraint(const Constraint& c) {
     const ConstraintCore core = ConstraintCore::on_grids(
         c, [&](VarId v) { return vars_[v].kind == VarKind::Time; }, [&](VarId v) -> const Grid& { return grid_of(v); });
     ConstraintId id;
+    UndoLog::Op unlink = UndoLog::Op::Unlink;
+    uint8_t old_flags = 0;
     if (!free_constraint_ids_.empty()) {
         id = free_constraint_ids_.back();
         free_constraint_ids_.pop_back();
-        if (changing())
-            on_undo([id, old = constraints_[id], old_core = cores_[id]](Model& m) {
-                m.constraints_[id] = old;
+        if (free_constraint_ids_.size() < untouched_free_constraints_) {
+            // Freed before the change began: a dead slot shows only its core's flags, so the
+            // rest of it need not be kept.
+            untouched_free_constraints_ = free_constraint_ids_.size();
+            unlink = UndoLog::Op::FreeReused;
+            old_flags = cores_[id].flags;
+        } else if (changing()) {
+            // Freed during this change, which may yet revive it: keep all of it.
+            on_undo([id, old_core = cores_[id], old_pattern = patterns_[id]](Model& m) {
                 m.cores_[id] = old_core;
+                m.patterns_[id] = old_pattern;
                 m.free_constraint_ids_.push_back(id);
             });
-        constraints_[id] = c;
+        }
         cores_[id] = core;
+        patterns_[id] = pattern;
     } else {
-        id = static_cast<ConstraintId>(constraints_.size());
-        constraints_.push_back(c);
+        id = static_cast<ConstraintId>(cores_.size());
         cores_.push_back(core);
+        patterns_.push_back(pattern);
     }
-    constraints_[id].alive = true;
+    // One record for the slot and the lists: it names each list only once the id is in it.
+    if (changing()) on_undo(UndoLog::Record{.op = unlink, .a = id, .position = old_flags});
     for (int i = 0; i < c.arity; ++i) {
         const VarId v = c.vars[i];
         auto& list = var_constraints_[v];
         if (list.contains(id)) continue;
         list.push_back(id);
-        if (logs_var(v)) on_undo([v](Model& m) { m.var_constraints_[v].pop_back(); });
+        if (logs_var(v)) undo_.last().b |= 1u << i;
     }
     ++alive_constraints_;
     journal_.added.push_back(id);
@@ -518,29 +553,49 @@ ConstraintId Model::add_constraint(const Constraint& c) {
 }
 
 void Model::remove_constraint(ConstraintId id) {
-    if (id >= constraints_.size() || !constraints_[id].alive) return;
+    if (id >= cores_.size() || !cores_[id].alive()) return;
     fail_if_injected();
-    Constraint& c = constraints_[id];
+    ConstraintCore& c = cores_[id];
     for (int i = 0; i < c.arity; ++i) {
         const VarId v = c.vars[i];
         const int32_t position = var_constraints_[v].erase(id);
         if (position >= 0 && logs_var(v))
-            on_undo([v, id, position](Model& m) { m.var_constraints_[v].unerase(id, position); });
+            on_undo(UndoLog::Record{.op = UndoLog::Op::Relink, .a = v, .b = id, .position = position});
         journal_.loosened.push_back(v);
     }
-    if (changing())
-        on_undo([id, expr = c.expr](Model& m) {
-            m.free_constraint_ids_.pop_back();
-            m.constraints_[id].alive = true;
-            m.constraints_[id].expr = expr;
-            m.cores_[id].flags |= ConstraintCore::kAlive;
-        });
-    c.alive = false;
-    cores_[id].flags &= static_cast<uint8_t>(~ConstraintCore::kAlive);
-    c.expr.reset();
+    if (changing()) on_undo(UndoLog::Record{.op = UndoLog::Op::ReviveConstraint, .a = id});
+    c.flags &= static_cast<uint8_t>(~ConstraintCore::kAlive);
     free_constraint_ids_.push_back(id);
     --alive_constraints_;
     note_journal();
+}
+
+void Model::undo_record(const UndoLog::Record& r) {
+    switch (r.op) {
+        case UndoLog::Op::Closure:
+            break;  // replayed by the log
+        case UndoLog::Op::AssignValue:
+            vars_[r.a].value = r.index;
+            vars_[r.a].exact = r.exact;
+            break;
+        case UndoLog::Op::Unlink:
+        case UndoLog::Op::FreeReused: {
+            const ConstraintCore& k = cores_[r.a];
+            for (int i = k.arity - 1; i >= 0; --i)
+                if (r.b & (1u << i)) var_constraints_[k.vars[i]].pop_back();
+            if (r.op == UndoLog::Op::Unlink) break;
+            cores_[r.a].flags = static_cast<uint8_t>(r.position);
+            free_constraint_ids_.push_back(r.a);
+            break;
+        }
+        case UndoLog::Op::Relink:
+            var_constraints_[r.a].unerase(r.b, r.position);
+            break;
+        case UndoLog::Op::ReviveConstraint:
+            free_constraint_ids_.pop_back();
+            cores_[r.a].flags |= ConstraintCore::kAlive;
+            break;
+    }
 }
 
 // ---- requirements ----------------------------------------------------------------------------
@@ -570,6 +625,12 @@ RequirementId Model::add_requirement(RequirementInfo info, Template tmpl) {
                               : tmpl.tuples == TupleKind::Fixed ? tmpl.cps.size()
                                                                  : 2;
     if (tmpl.patterns.empty()) fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("requirement '{}' has no constraint", info.name));
+    // A constraint names its pattern in a byte and its requirement in 32 bits.
+    if (tmpl.patterns.size() > kMaxPatterns)
+        fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("requirement '{}' has {} constraints (at most {})", info.name,
+                                                      tmpl.patterns.size(), kMaxPatterns));
+    if (requirements_.size() >= static_cast<size_t>(INT32_MAX))
+        fail(MIEN_ERROR_INVALID_ARGUMENT, "the model has given out every requirement id");
     for (const auto& p : tmpl.patterns) {
         if (p.arity < 1 || p.arity > 4)
             fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("requirement '{}': a constraint has 1 to 4 variables", info.name));
@@ -644,7 +705,7 @@ std::vector<ConstraintId> Model::constraints_of_requirement(RequirementId id) co
     for (const TupleTable& table : requirements_[static_cast<size_t>(id)].tuples)
         for (const auto [key, list] : table)
             for (ConstraintId k : list)
-                if (constraints_[k].alive) out.push_back(k);
+                if (cores_[k].alive()) out.push_back(k);
     std::sort(out.begin(), out.end());
     return out;
 }
@@ -802,7 +863,7 @@ TupleTable& Model::tuple_table(RequirementId id, size_t slot) {
 
 bool Model::tuple_alive(const TupleTable& table, size_t index) const {
     for (ConstraintId k : table.constraints(index))
-        if (!constraints_[k].alive) return false;
+        if (!cores_[k].alive()) return false;
     return true;
 }
 
@@ -906,10 +967,13 @@ ConstraintId Model::instantiate(const ConstraintPattern& p, const TupleKey& tupl
     const Template& t = requirements_[static_cast<size_t>(req)].tmpl;
     // A fixed template's tuple is its own CPs; the key names only the first two.
     auto cp_at = [&](uint8_t i) { return t.tuples == TupleKind::Fixed ? t.cps[i] : i == 0 ? tuple.first : tuple.second; };
-    return add_constraint(mien::instantiate(p, req, [&](Slot slot) {
-        const ControlPoint& point = cp(cp_at(slot.cp));
-        return slot.kind == VarKind::Time ? point.time_var : point.value_var;
-    }));
+    const auto pattern = static_cast<uint8_t>(&p - t.patterns.data());
+    return add_constraint(mien::instantiate(p, req,
+                                            [&](Slot slot) {
+                                                const ControlPoint& point = cp(cp_at(slot.cp));
+                                                return slot.kind == VarKind::Time ? point.time_var : point.value_var;
+                                            }),
+                          pattern);
 }
 
 void Model::clear_changed_channels() { changed_channels_.clear(); }

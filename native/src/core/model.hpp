@@ -33,23 +33,23 @@ struct ModelOptions {
 struct Channel {
     std::string name;
     double value_min = 0, value_max = 1, neutral = 0;
+    int64_t base_lo = 0, base_hi = 0;  // [value_min, value_max] as value grid indices
     std::vector<CpId> cps;  // ordered by time
 };
 
+// A CP's id is its index in the model (Model::cp).
 struct ControlPoint {
-    CpId id = -1;
     ChannelId channel = -1;
     VarId time_var = 0, value_var = 0;
 };
 
+// Its own domain follows from its kind and its CP's channel (Model::base_lo, base_hi).
 struct Variable {
     VarKind kind = VarKind::Value;
     bool alive = true;
-    CpId cp = -1;
-    int64_t value = 0;    // grid index of the current value
-    double exact = 0;     // the current value as given (may lie between grid points)
-    int64_t base_lo = 0;  // grid indices of the variable's own domain
-    int64_t base_hi = 0;
+    int32_t cp = -1;    // a CpId: the model gives out fewer than 2^31
+    int64_t value = 0;  // grid index of the current value
+    double exact = 0;   // the current value as given (may lie between grid points)
 };
 
 struct Requirement {
@@ -112,16 +112,32 @@ public:
     // ---- variables ----
     size_t var_count() const { return vars_.size(); }
     const Variable& var(VarId v) const { return vars_[v]; }
+    // Grid indices of a variable's own domain: the time domain, or its channel's value range
+    // (a removed CP's value variable: [0, 0]).
+    int64_t base_lo(VarId v) const {
+        const Variable& x = vars_[v];
+        if (x.kind == VarKind::Time) return time_base_lo_;
+        const ChannelId c = cps_[static_cast<size_t>(x.cp)].channel;
+        return c >= 0 ? channels_[static_cast<size_t>(c)].base_lo : 0;
+    }
+    int64_t base_hi(VarId v) const {
+        const Variable& x = vars_[v];
+        if (x.kind == VarKind::Time) return time_base_hi_;
+        const ChannelId c = cps_[static_cast<size_t>(x.cp)].channel;
+        return c >= 0 ? channels_[static_cast<size_t>(c)].base_hi : 0;
+    }
     // Set the current value of a variable from a grid index (the exact value follows).
     void assign(VarId v, int64_t index);
     // Re-sort a channel's CP list after times changed (kept sorted by the ordering constraints).
     void resort_channel(ChannelId c);
 
     // ---- constraints ----
-    ConstraintId add_constraint(const Constraint& c);
-    void remove_constraint(ConstraintId id);
-    size_t constraint_count() const { return constraints_.size(); }
-    const Constraint& constraint(ConstraintId id) const { return constraints_[id]; }
+    // Every constraint comes from a requirement's pattern or is a channel's key ordering: the
+    // model keeps only its packed core and which pattern it came from, and builds the full
+    // constraint from them when asked (a stored copy was 64 bytes per constraint, three per key).
+    size_t constraint_count() const { return cores_.size(); }
+    // A removed constraint comes back with alive false and only its kind and variables.
+    Constraint constraint(ConstraintId id) const;
     // The packed form propagation reads (constraint.hpp).
     const ConstraintCore& core(ConstraintId id) const { return cores_[id]; }
     std::span<const ConstraintId> constraints_of(VarId v) const { return var_constraints_[v].view(); }
@@ -178,7 +194,7 @@ private:
     // (appended elements are dropped as a whole on rollback, so changes to them need no log),
     // and the few scalars.
     struct Checkpoint {
-        size_t log = 0;
+        UndoLog::Mark log;
         size_t channels = 0, cps = 0, vars = 0, constraints = 0, requirements = 0;
         size_t alive_constraints = 0;
         bool auto_align = true, expanding = false;
@@ -192,13 +208,19 @@ private:
     bool logs_channel(ChannelId c) const {
         return changing() && static_cast<size_t>(c) < checkpoints_.back().channels;
     }
-    bool logs_constraint(ConstraintId k) const { return changing() && k < checkpoints_.back().constraints; }
-    bool logs_requirement(RequirementId r) const {
+        bool logs_requirement(RequirementId r) const {
         return changing() && static_cast<size_t>(r) < checkpoints_.back().requirements;
     }
     bool logs_cp(CpId id) const { return changing() && static_cast<size_t>(id) < checkpoints_.back().cps; }
     void on_undo(UndoLog::Inverse inverse) { undo_.record(std::move(inverse)); }
+    void on_undo(const UndoLog::Record& record) { undo_.record(record); }
+    void undo_record(const UndoLog::Record& record);
 
+    // A constraint made from pattern `pattern` of its requirement (any pattern for the key
+    // ordering), and one taken away.
+    ConstraintId add_constraint(const Constraint& c, uint8_t pattern);
+    void remove_constraint(ConstraintId id);
+    Interval ordering_gap() const;
     VarId new_var(VarKind kind, CpId cp, double exact);
     void free_var(VarId v);
     void detach_cp(CpId id);  // the CP leaves its channel (its id stays taken)
@@ -241,13 +263,17 @@ private:
 
     ModelOptions options_;
     Grid time_grid_, value_grid_;
+    int64_t time_base_lo_ = 0, time_base_hi_ = 0;  // [time_min, time_max] as grid indices
     std::vector<Channel> channels_;
     ChunkedArray<ControlPoint> cps_;  // indexed by CpId; removed ones have channel -1
     ChunkedArray<Variable> vars_;
-    ChunkedArray<Constraint> constraints_;
-    ChunkedArray<ConstraintCore> cores_;  // parallel to constraints_
+    ChunkedArray<ConstraintCore> cores_;  // indexed by ConstraintId
+    ChunkedArray<uint8_t> patterns_;      // parallel: the pattern of its requirement's template
     ChunkedArray<ConstraintList> var_constraints_;
     std::vector<ConstraintId> free_constraint_ids_;
+    // The free list's entries below this were freed before the outermost change began (its
+    // lowest length since then): reusing one of them needs no copy of the dead constraint.
+    size_t untouched_free_constraints_ = 0;
     size_t alive_constraints_ = 0;
     // Ordering constraints per channel: ordering_[c][j] links cps[j] and cps[j+1].
     std::vector<std::vector<ConstraintId>> ordering_;
