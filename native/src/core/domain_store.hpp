@@ -69,6 +69,7 @@ public:
         std::vector<uint32_t> stamp;
         std::vector<Bounds> bounds;
         uint32_t epoch = 0;  // last epoch handed out with these buffers
+        size_t capacity() const { return bounds.capacity(); }
     };
 
 private:

@@ -76,6 +76,7 @@ public:
         uint32_t clock = 0;
         std::vector<uint32_t> narrowed_at;  // per variable
         std::vector<uint32_t> reduced_at;   // per constraint
+        size_t capacity() const { return queued.capacity() + narrowed_at.capacity(); }
     };
 
 private:

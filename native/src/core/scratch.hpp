@@ -2,8 +2,13 @@
 // a propagator per mouse move; with buffers sized to the whole model, allocating and clearing
 // them would cost time proportional to the animation's length. Taken from a pool and
 // invalidated by bumping an epoch instead, they cost only what is touched.
+//
+// The pool hands out its largest buffer (T::capacity()): a small one released last (a small
+// model's, freed after a large one was built) would otherwise be grown to the large model's
+// size again at its next drag, page by page.
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -21,7 +26,15 @@ public:
     }
     static void release(std::unique_ptr<T> p) {
         Pool* pool = free_list();
-        if (p && pool && pool->items.size() < kKept) pool->items.push_back(std::move(p));
+        if (!p || !pool) return;
+        auto& items = pool->items;  // ascending by capacity: the largest at the back
+        if (items.size() == kKept) {
+            if (items.front()->capacity() >= p->capacity()) return;
+            items.erase(items.begin());  // the smallest makes room
+        }
+        auto at = std::upper_bound(items.begin(), items.end(), p->capacity(),
+                                   [](size_t capacity, const std::unique_ptr<T>& item) { return capacity < item->capacity(); });
+        items.insert(at, std::move(p));
     }
 
 private:
