@@ -28,7 +28,7 @@ std::string join_requirements(const Model& m, const std::vector<RequirementId>& 
 }
 
 Conflict inexact_conflict(const Model& model, ConstraintId c) {
-    const Constraint& k = model.constraint(c);
+    const ConstraintCore& k = model.core(c);
     std::string next_to = "a protected key";
     for (int i = 0; i < k.arity; ++i) {
         const Variable& x = model.var(k.vars[i]);
@@ -64,7 +64,7 @@ std::vector<CpId> keys_bound_by(const Model& model, RequirementId requirement, c
         bool bound = false;
         for (VarId v : {p.time_var, p.value_var})
             for (ConstraintId c : model.constraints_of(v))
-                bound = bound || model.constraint(c).requirement == requirement;
+                bound = bound || model.core(c).requirement == requirement;
         if (bound) out.push_back(id);
     }
     return out;
@@ -188,7 +188,7 @@ std::vector<RequirementId> minimal_conflict(const Model& model, const std::vecto
     auto collect = [&](VarId v) {
         for (ConstraintId c : model.constraints_of(v)) {
             if (considered && !considered(c)) continue;
-            RequirementId r = model.constraint(c).requirement;
+            RequirementId r = model.core(c).requirement;
             if (r != kBuiltinOrdering) involved_set.insert(r);
         }
     };
@@ -203,7 +203,7 @@ std::vector<RequirementId> minimal_conflict(const Model& model, const std::vecto
         Propagator propagator(model);
         propagator.set_filter([&](ConstraintId c) {
             if (considered && !considered(c)) return false;
-            RequirementId r = model.constraint(c).requirement;
+            RequirementId r = model.core(c).requirement;
             return r == kBuiltinOrdering || on.count(r) > 0;
         });
         for (VarId v : free_vars) store.init(v, model.base_lo(v), model.base_hi(v));

@@ -162,7 +162,7 @@ void Edit::collect_free(BlockingPolicy policy) {
         VarId v = frontier.back();
         frontier.pop_back();
         for (ConstraintId c : model_.constraints_of(v)) {
-            const Constraint& k = model_.constraint(c);
+            const ConstraintCore& k = model_.core(c);
             for (int i = 0; i < k.arity; ++i) {
                 VarId w = k.vars[i];
                 if (!seen.insert(w).second) continue;

@@ -39,7 +39,7 @@ ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>
     // A free variable of k (all on their grid points by now) moved a few steps from its point,
     // nearest first, to where meets(v) holds; values holds it there. The variable and the point
     // it left, or none (and nothing moved).
-    auto step_to = [&](const Constraint& k, const auto& meets) -> std::optional<std::pair<VarId, int64_t>> {
+    auto step_to = [&](const ConstraintCore& k, const auto& meets) -> std::optional<std::pair<VarId, int64_t>> {
         for (int64_t step = 1; step <= kMaxNudge; ++step)
             for (int i = 0; i < k.arity; ++i) {
                 const VarId v = k.vars[i];
@@ -65,7 +65,7 @@ ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>
         const ConstraintId c = work.back();
         work.pop_back();
         if (holds(c)) continue;
-        const Constraint& k = model.constraint(c);
+        const ConstraintCore& k = model.core(c);
         bool snapped = false;
         for (int i = 0; i < k.arity; ++i) {
             auto it = result.find(k.vars[i]);
@@ -89,7 +89,7 @@ ExactResult make_exact(const Model& model, std::vector<std::pair<VarId, int64_t>
         if (holds(c)) continue;  // mended later, by a nudge of a neighbour
         // Where this constraint alone would hold: the variable goes back, the next search decides.
         ExactResult::Unmet unmet{c, std::nullopt};
-        if (const auto moved = step_to(model.constraint(c), [&](VarId) { return holds(c); })) {
+        if (const auto moved = step_to(model.core(c), [&](VarId) { return holds(c); })) {
             const auto [v, was] = *moved;
             int64_t& index = values[result.at(v).slot].second;
             unmet.way_out = index > was ? Restriction{v, index, model.base_hi(v)} : Restriction{v, model.base_lo(v), index};

@@ -34,13 +34,13 @@ ConstraintId Feasibility::refresh() {
             store_.init(v, model_.base_lo(v), model_.base_hi(v));
             for (ConstraintId c : model_.constraints_of(v)) {
                 propagator_.enqueue(c);
-                const Constraint& k = model_.constraint(c);
+                const ConstraintCore& k = model_.core(c);
                 for (int i = 0; i < k.arity; ++i) stack.push_back(k.vars[i]);
             }
         }
     }
     for (ConstraintId c : journal.added)
-        if (c < model_.constraint_count() && model_.constraint(c).alive) propagator_.enqueue(c);
+        if (c < model_.constraint_count() && model_.core(c).alive()) propagator_.enqueue(c);
     journal.clear();
     failed_ = propagator_.run(store_);
     store_.forget_trail();

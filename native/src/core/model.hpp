@@ -208,7 +208,7 @@ private:
     bool logs_channel(ChannelId c) const {
         return changing() && static_cast<size_t>(c) < checkpoints_.back().channels;
     }
-        bool logs_requirement(RequirementId r) const {
+    bool logs_requirement(RequirementId r) const {
         return changing() && static_cast<size_t>(r) < checkpoints_.back().requirements;
     }
     bool logs_cp(CpId id) const { return changing() && static_cast<size_t>(id) < checkpoints_.back().cps; }

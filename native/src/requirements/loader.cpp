@@ -932,7 +932,7 @@ ActionSolution solve_expression(const ExpressionDef& def, const ModelOptions& op
     DomainStore store(m, DomainStore::Default::Base);
     Propagator prop(m);
     for (ConstraintId c = 0; c < m.constraint_count(); ++c)
-        if (m.constraint(c).alive) prop.enqueue(c);
+        if (m.core(c).alive()) prop.enqueue(c);
     ConstraintId failed = prop.run(store);
     std::string at = fmt::format(" at {:g} fps", options.fps);
     if (failed != kNoConstraint) no_solution(def, s, failed, at.c_str());
@@ -971,7 +971,7 @@ void prepare_expression(const ModelOptions& options, ExpressionDef& def) {
     DomainStore store(s.model, DomainStore::Default::Base);
     Propagator prop(s.model);
     for (ConstraintId c = 0; c < s.model.constraint_count(); ++c)
-        if (s.model.constraint(c).alive) prop.enqueue(c);
+        if (s.model.core(c).alive()) prop.enqueue(c);
     prop.run(store);
     def.duration_min = 0;
     def.duration_max = 0;
