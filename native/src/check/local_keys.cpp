@@ -7,23 +7,17 @@
 #include <optional>
 
 #include "requirements/constraint_text.hpp"
+#include "requirements/loader.hpp"
 
 namespace mien {
 
 namespace {
 
-// A CP's time in frames as the loader reads it: seconds count from the time origin.
-double frame_of_reference(const Quantity& q, double fps, double origin) {
-    const double frames = q.in_frames(fps);
-    const bool seconds = q.unit == Unit::Seconds || q.unit == Unit::Milliseconds;
-    return seconds && std::isfinite(frames) ? frames + origin : frames;
-}
-
 // The row nearest frame t within the loader's tolerance (the first of equally near ones). The
 // rows are searched in a window twice as wide, so that rounding at its edges cannot leave out
 // a row the loader's own test of the distance accepts.
 std::optional<size_t> nearest_row(const Model& model, const TakeColumns& take, double t) {
-    const double tolerance = std::max(0.5, model.options().time_step * 0.5);
+    const double tolerance = cp_reference_tolerance(model.options());
     const auto at = std::lower_bound(take.frames.begin(), take.frames.end(), t - 2 * tolerance);
     std::optional<size_t> best;
     double best_distance = tolerance;
@@ -68,7 +62,7 @@ void add_local_keys(const Model& model, const RequirementsState& state, const Ta
             ChannelId channel = -1;
             std::string why;
             if (!state.rig.resolve(model, ref.substr(0, at), channel, why)) continue;
-            const std::optional<size_t> row = nearest_row(model, take, frame_of_reference(*q, fps, state.time_origin));
+            const std::optional<size_t> row = nearest_row(model, take, frame_of(*q, fps, state.time_origin));
             if (!row) continue;
             const ColumnKey key{channel, *row};
             const auto place = std::lower_bound(keys.begin(), keys.end(), key);

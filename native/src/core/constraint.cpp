@@ -177,14 +177,13 @@ bool reduce_by_vertices(int n, Interval* box, const std::vector<Linear>& ineqs, 
     return true;
 }
 
-// The multiples of `step` in x, widened by a rounding error so that a bound computed a hair
-// off a multiple keeps it.
+// The multiples of `step` in x, rounded inward as the grid rounds a domain (a bound a rounding
+// error off a multiple keeps it); infinite bounds stay.
 Interval on_step_multiples(Interval x, double step) {
     if (!(step > 0) || x.empty()) return x;
-    constexpr double kSnap = 1e-7;  // in steps, as the grid's own rounding
-    const double lo = std::isinf(x.lo) ? x.lo : std::ceil(x.lo / step - kSnap) * step;
-    const double hi = std::isinf(x.hi) ? x.hi : std::floor(x.hi / step + kSnap) * step;
-    return {lo, hi};
+    const Grid grid(step);
+    return {std::isinf(x.lo) ? x.lo : grid.value(grid.ceil_index(x.lo)),
+            std::isinf(x.hi) ? x.hi : grid.value(grid.floor_index(x.hi))};
 }
 
 bool reduce_quotient_shared(const ConstraintCore& c, Interval* x, Interval* range, double gap) {

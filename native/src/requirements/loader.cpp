@@ -31,14 +31,6 @@ constexpr size_t kMaxCpsPerExpression = 512;
 struct Pos {
     int line = 1, column = 1;
 };
-// A point in time as a frame: seconds count from `origin` (a take's first frame), frames are
-// frames as shown.
-double frame_of(const Quantity& q, double fps, double origin) {
-    const double frames = q.in_frames(fps);
-    const bool seconds = q.unit == Unit::Seconds || q.unit == Unit::Milliseconds;
-    return seconds && std::isfinite(frames) ? frames + origin : frames;
-}
-
 Pos pos_of(const toml::node& n) {
     const auto& s = n.source();
     return {static_cast<int>(std::max<uint32_t>(1, s.begin.line)), static_cast<int>(std::max<uint32_t>(1, s.begin.column))};
@@ -198,8 +190,7 @@ struct Group {
 // frames (a capture's samples keep their own times).
 void check_cp_channel_time(const Model& model, ChannelId c, double t, CpId& out, std::string& why) {
     const Channel& ch = model.channel(c);
-    const double tol = std::max(0.5, model.options().time_step * 0.5);
-    double best = tol;
+    double best = cp_reference_tolerance(model.options());
     for (CpId id : ch.cps) {
         const double d = std::fabs(model.cp_time(id) - t);
         if (d <= best && (out < 0 || d < best)) {
@@ -1251,5 +1242,13 @@ std::shared_ptr<RequirementsState> make_requirements_state() { return std::make_
 std::shared_ptr<RequirementsState> copy_requirements_state(const RequirementsState& s) {
     return std::make_shared<RequirementsState>(s);
 }
+
+double frame_of(const Quantity& q, double fps, double origin) {
+    const double frames = q.in_frames(fps);
+    const bool seconds = q.unit == Unit::Seconds || q.unit == Unit::Milliseconds;
+    return seconds && std::isfinite(frames) ? frames + origin : frames;
+}
+
+double cp_reference_tolerance(const ModelOptions& options) { return std::max(0.5, options.time_step * 0.5); }
 
 }  // namespace mien

@@ -11,6 +11,7 @@
 #include "core/model.hpp"
 #include "core/repair.hpp"
 #include "core/solver.hpp"
+#include "requirements/constraint_text.hpp"
 #include "requirements/state.hpp"
 
 namespace mien {
@@ -67,5 +68,12 @@ RequirementId add_local(Model& model, RequirementsState& state, const std::strin
                         const std::vector<CpId>& cps, double lo, double hi);
 
 std::string format_position(const std::string& origin, int line, int column);
+
+// How a CP reference ("jawOpen@48", "jawOpen@1.5s") is read. Its time as a frame: seconds
+// count from `origin` (a take's first frame), frames are frames as shown.
+double frame_of(const Quantity& q, double fps, double origin);
+// How far from that time the key it names may lie: half a frame, or half the time grid when
+// that is coarser (a capture's samples keep their own times, between frames).
+double cp_reference_tolerance(const ModelOptions& options);
 
 }  // namespace mien
