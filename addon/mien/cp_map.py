@@ -19,17 +19,24 @@ class CpChannels:
 
     def set_channel(self, i, ids):
         """Channel i holds exactly the CPs `ids` (in time order) from now on."""
-        self.drop_channel(i)
         n = len(ids)
         if n and ids[-1] - ids[0] == n - 1 and ids == list(range(ids[0], ids[0] + n)):
-            k = bisect.bisect_left(self._starts, ids[0])
-            self._starts.insert(k, ids[0])
-            self._ranges.insert(k, (ids[0], n, i))
-            self._held[i] = ("range", ids[0], n)
-        elif n:
+            self.set_range(i, ids[0], n)
+            return
+        self.drop_channel(i)
+        if n:
             ids = list(ids)
             self._single.update(dict.fromkeys(ids, i))
             self._held[i] = ("single", ids)
+
+    def set_range(self, i, first, n):
+        """Channel i holds exactly the CPs first, first + 1, ..., first + n - 1 from now on."""
+        self.drop_channel(i)
+        if n:
+            k = bisect.bisect_left(self._starts, first)
+            self._starts.insert(k, first)
+            self._ranges.insert(k, (first, n, i))
+            self._held[i] = ("range", first, n)
 
     def drop_channel(self, i):
         held = self._held.pop(i, None)

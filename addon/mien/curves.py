@@ -164,9 +164,10 @@ def read_sel(fc):
     return sel
 
 
-def read_fcurve(fc, with_handles=True):
-    """(co, sel, handle_left, handle_right) of every key; the handles None without with_handles."""
-    co, sel = read_co(fc), read_sel(fc)
+def read_fcurve(fc, with_handles=True, with_selection=True):
+    """(co, sel, handle_left, handle_right) of every key; the handles None without with_handles,
+    sel None without with_selection."""
+    co, sel = read_co(fc), read_sel(fc) if with_selection else None
     if not with_handles:
         return co, sel, None, None
     kp = fc.keyframe_points

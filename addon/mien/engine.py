@@ -12,7 +12,7 @@ import array
 import ctypes
 import json
 import os
-from ctypes import (POINTER, byref, c_char_p, c_double, c_int32, c_int64, c_uint32,
+from ctypes import (POINTER, byref, c_char_p, c_double, c_float, c_int32, c_int64, c_uint32,
                     c_uint64, c_void_p)
 
 if __package__:
@@ -147,6 +147,7 @@ _SIGNATURES = {
     "mien_channel_cp_count": (c_int32, [_P, c_int32, _pi32]),
     "mien_channel_get_cps": (c_int32, [_P, c_int32, _pi64, _pd, _pd, c_int32]),
     "mien_channel_set_cps": (c_int32, [_P, c_int32, _pd, _pd, c_int32, _pi64]),
+    "mien_channels_set_keys": (c_int32, [_P, c_int32, _pi32, POINTER(POINTER(c_float)), _pi32, _pi64]),
     "mien_cp_channel": (c_int32, [_P, c_int64, _pi32]),
     "mien_cp_get": (c_int32, [_P, c_int64, _pd, _pd]),
     "mien_cp_requirements": (c_int32, [_P, _pi64, c_int32, c_int32, _pi64, c_int32, _pi32]),
@@ -443,6 +444,30 @@ class Model:
         self._check("mien_channel_set_cps", self._lib.mien_channel_set_cps(
             self._h, channel, _dbl(times), _dbl(values), n, ids))
         return list(ids[:n])
+
+    def channels_set_keys(self, channels, keys):
+        """Load several channels in one change (mien_channels_set_keys). keys: per channel an
+        array("f") of [t0, v0, t1, v1, ...] as Blender stores keys, used without a copy.
+        Returns the first CP id of each channel (its keys' ids follow it in time order; -1 for
+        a channel given no key)."""
+        n = len(channels)
+        if len(keys) != n:
+            raise ValueError("channels and keys differ in length")
+        pointers = (POINTER(c_float) * max(n, 1))()
+        counts = (c_int32 * max(n, 1))()
+        held = []  # the ctypes views over the arrays, alive until the call returns
+        for i, co in enumerate(keys):
+            if len(co) % 2:
+                raise ValueError("keys of channel %d: an odd number of floats" % channels[i])
+            counts[i] = len(co) // 2
+            if len(co):
+                view = _c_array(co, "f", c_float)
+                held.append(view)
+                pointers[i] = ctypes.cast(view, POINTER(c_float))
+        first = (c_int64 * max(n, 1))()
+        self._check("mien_channels_set_keys", self._lib.mien_channels_set_keys(
+            self._h, n, (c_int32 * max(n, 1))(*channels), pointers, counts, first))
+        return list(first[:n])
 
     def cp_get(self, cp):
         t, v = c_double(), c_double()

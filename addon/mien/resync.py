@@ -20,7 +20,7 @@ Nothing here writes a curve: Blender's undo restored them exactly, and they stay
 import json
 
 from . import curves, engine, keydiff, persistence
-from .session import read_snap
+from .channel_state import read_snap
 
 # A bound on the keys taken back one engine call each (an undone Repair of a whole take can
 # change every key): beyond it the session is built again.

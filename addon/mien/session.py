@@ -14,89 +14,12 @@ import array
 import bpy
 
 from . import compat, curves, engine, enforcement, keydiff, persistence
+from .channel_state import Channel, read_snap
 from .cp_map import CpChannels
 
 # Up to this many keys of a channel are written one by one (cost independent of the take's
 # length); more, or a changed order, and the whole channel is written in bulk.
 MAX_KEYWISE_WRITE = 256
-
-
-class Snap:
-    """One channel's keys as Blender holds them, with the CP id of each array slot. `ids` is
-    never changed in place: a new order gets a new list, so copies share it and "same order"
-    is an identity test instead of a comparison of the whole channel; copies share the index
-    of `ids` too (built on first use, by whichever copy needs it)."""
-
-    __slots__ = ("ids", "co", "hl", "hr", "sel", "_index", "_digest")
-
-    def __init__(self, ids, co, hl, hr, sel):
-        self.ids = ids
-        self.co = co
-        self.hl = hl
-        self.hr = hr
-        self.sel = sel
-        self._index = [None]  # {cp: slot} of ids, shared with the copies that share ids
-        self._digest = None
-
-    def digest(self):
-        """persistence.co_digest(co), kept until co is written (the writers below reset it)."""
-        if self._digest is None:
-            self._digest = persistence.co_digest(self.co)
-        return self._digest
-
-    @property
-    def n(self):
-        return len(self.ids)
-
-    @property
-    def index(self):
-        """{cp: array slot}."""
-        cell = self._index
-        if cell[0] is None:
-            cell[0] = {cp: i for i, cp in enumerate(self.ids)}
-        return cell[0]
-
-    def renumber(self, ids):
-        self.ids = list(ids)
-        self._index = [None]
-
-    def copy(self):
-        c = Snap(self.ids, array.array("f", self.co), array.array("f", self.hl),
-                 array.array("f", self.hr), array.array("b", self.sel))
-        c._index = self._index
-        c._digest = self._digest
-        return c
-
-    def pos(self, cp):
-        i = self.index[cp]
-        return self.co[2 * i], self.co[2 * i + 1]
-
-
-def read_snap(fc, ids):
-    co, sel, hl, hr = curves.read_fcurve(fc)
-    return Snap(list(ids), co, hl, hr, sel)
-
-
-class Channel:
-    __slots__ = ("name", "path", "cid", "vmin", "vmax", "fcurve", "good", "shown", "error", "diff")
-
-    def __init__(self, name, vmin, vmax):
-        self.name = name
-        self.path = curves.data_path(name)
-        self.cid = -1
-        self.vmin = vmin
-        self.vmax = vmax
-        self.fcurve = None
-        self.good = None   # Snap matching the model's committed state (None: no F-curve)
-        self.shown = None  # Snap of what Blender shows now (differs during a pending edit)
-        self.error = ""
-        self.diff = set()  # CPs shown away from their good position
-
-    def show_good(self, snap):
-        """`snap` is the good state and Blender shows it."""
-        self.good = snap
-        self.shown = snap.copy() if snap is not None else None
-        self.diff = set()
 
 
 class Session:
@@ -121,6 +44,7 @@ class Session:
         self.state_writes = 0     # serialisations by save_state (tests read it)
         self.version = 0          # bumped whenever the good state changes (for drawing caches)
         self.key_memo = curves.KeyMemo()  # the keys last read, while Blender's memory holds them
+        self.unfinished = False   # finish_build() has work left
         self.build()
 
     # ------------------------------------------------------------------ Blender access
@@ -154,29 +78,38 @@ class Session:
         self.by_cid = {ch.cid: i for i, ch in enumerate(self.channels)}
         self.cp_channel = CpChannels()
 
-    def _take_keys(self, i, snap):
-        """The model's CPs of channel i become snap's keys; snap is the channel's good state."""
-        ch = self.channels[i]
-        # as lists: an array of doubles is made from a list at C speed, not from float32s
-        snap.renumber(self.model.channel_set_cps(ch.cid, snap.co[0::2].tolist(),
-                                                 snap.co[1::2].tolist()))
-        ch.show_good(snap)
-        self.cp_channel.set_channel(i, snap.ids)
-        self.state_refs = None  # the channel's CPs are new
+    def _take_keys(self, loaded):
+        """The model's CPs of the channels `loaded` ([(index, snap)]) become the snaps' keys, in
+        one engine call (nothing is loaded when it fails); each snap is its channel's good state."""
+        firsts = self.model.channels_set_keys([self.channels[i].cid for i, _ in loaded],
+                                              [snap.co for _, snap in loaded])
+        for (i, snap), first in zip(loaded, firsts):
+            n = len(snap.co) // 2
+            snap.renumber(range(first, first + n))
+            self.channels[i].show_good(snap)
+            self.cp_channel.set_range(i, first, n)
+        self.state_refs = None  # the channels' CPs are new
 
-    def _read_sorted(self, i):
-        """Channel i's keys, sorted by time first where they are not."""
-        fc = self.channels[i].fcurve
-        snap = read_snap(fc, ())
-        if not keydiff.is_sorted_times(snap.co):
-            fc.update()  # sorts the keys (and recalculates handles)
-            snap = read_snap(fc, ())
-        self.key_memo.note(fc, snap.co)  # the first update after the build reads none again
-        return snap
+    def _take_keys_one_by_one(self, loaded):
+        """What the build does when the engine refuses the channels loaded together: each channel
+        alone, sorted by time first where Blender holds it unsorted, so that only the channels
+        that cannot be loaded stay out. Returns their errors."""
+        errors = []
+        for i, snap in loaded:
+            ch = self.channels[i]
+            if not keydiff.is_sorted_times(snap.co):
+                ch.fcurve.update()  # sorts the keys (and recalculates handles)
+                snap = read_snap(ch.fcurve, (), with_selection=False)
+            try:
+                self._take_keys([(i, snap)])
+            except engine.MienError as e:
+                ch.error = e.message
+                errors.append("%s: %s" % (ch.name, e.message))
+        return errors
 
     def reload_channel(self, i):
         """Load channel i again from its F-curve as build() does (its keys get new CPs)."""
-        self._take_keys(i, read_snap(self.channels[i].fcurve, ()))
+        self._take_keys([(i, read_snap(self.channels[i].fcurve, ()))])
 
     def _restore_state(self, text, what):
         try:
@@ -184,7 +117,8 @@ class Session:
         except engine.MienError as e:
             self.build_error = "; ".join(x for x in (self.build_error, "%s: %s" % (what, e.message)) if x)
             return
-        self.sync_all_from_model()
+        for cid in self.model.changed_channels():  # it moves no key; pairing may add some
+            self.sync_from_model(self.by_cid[cid])
 
     def build(self):
         """Create the model from the Key's curves and restore the saved state."""
@@ -197,41 +131,47 @@ class Session:
         self.pending = None
         self._new_model()
         self.resolve()
-        errors = []
-        for i, ch in enumerate(self.channels):
-            if ch.fcurve is None:
-                continue
-            try:
-                self._take_keys(i, self._read_sorted(i))
-            except engine.MienError as e:
-                ch.error = e.message
-                errors.append("%s: %s" % (ch.name, e.message))
+        loaded = [(i, read_snap(ch.fcurve, (), with_selection=False))
+                  for i, ch in enumerate(self.channels) if ch.fcurve is not None]
+        try:
+            self._take_keys(loaded)
+            errors = []
+        except engine.MienError:
+            errors = self._take_keys_one_by_one(loaded)
         self.build_error = "; ".join(errors)
         text = persistence.saved_state(key)
         if text:
             self._restore_state(text, "saved Mien state could not be restored")
         self.last_state = self.model.state_json()
         self.version += 1
-        self._ready_engine()
+        self.unfinished = True
 
-    def _ready_engine(self):
-        """The engine's first edit on a thread grows its work buffers to the model's size (17 ms
-        at 52 x 7652 keys): an edit begun and cancelled here pays it while the take loads, not
-        the first mouse move of a drag. (No room for that key: the first drag pays it.)"""
+    def finish_build(self):
+        """What a build leaves for Blender's first idle moment (a timer), so that switching
+        enforcement on does not wait for it: the key memo of every curve (a copy of its key
+        memory, 20 ms at 52 x 7652 keys), which lets the first update find the changed curve
+        without reading every key; and the engine's work buffers, which its first edit on a
+        thread grows to the model's size (15-25 ms there), grown by an edit begun and
+        cancelled. An update before that moment reads the curves itself."""
+        if not self.unfinished or self.pending is not None:
+            return
+        self.unfinished = False
+        self.resolve()
+        for ch in self.channels:
+            if ch.fcurve is not None:
+                self.key_memo.read_co(ch.fcurve)
         cp = next((ch.good.ids[0] for ch in self.channels if ch.good is not None and ch.good.n), None)
         try:
             if cp is not None:
                 self.model.drag_begin([cp], *self.policy()).cancel()
         except engine.MienError:
-            pass
+            pass  # no room for that key: the first drag grows the buffers
 
     def rollback(self):
         """Roll the model back to the good snapshots and the last saved state (after a change
         of several steps failed part way)."""
         self._new_model()
-        for i, ch in enumerate(self.channels):
-            if ch.good is not None:
-                self._take_keys(i, ch.good)
+        self._take_keys([(i, ch.good) for i, ch in enumerate(self.channels) if ch.good is not None])
         if self.last_state:
             self._restore_state(self.last_state, "state could not be restored after a rollback")
 

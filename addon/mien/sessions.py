@@ -81,7 +81,19 @@ def get_session(context=None, create=True, obj=None):
         return None
     _messages.pop(key.name, None)
     _sessions[key.name] = s
+    if not bpy.app.timers.is_registered(_finish_builds):
+        bpy.app.timers.register(_finish_builds, first_interval=0.0)
     return s
+
+
+def _finish_builds():
+    """Timer: what the builds left for Blender's first idle moment (Session.finish_build)."""
+    for name, s in list(_sessions.items()):
+        try:
+            s.finish_build()
+        except (engine.MienError, ReferenceError, RuntimeError) as e:
+            print("Mien: the session of %s could not finish its build: %s" % (name, e))
+    return None  # once
 
 
 def session_error(obj):

@@ -45,3 +45,15 @@ def test_a_channel_given_new_ids_forgets_its_old_ones():
     m.drop_channel(1)
     m.set_channel(2, [])
     assert as_dict(m) == {7: 0, 8: 0}
+
+
+def test_a_range_given_by_its_ends_reads_as_its_ids():
+    m = cp_map.CpChannels()
+    m.set_channel(0, [3, 9])
+    m.set_range(1, 10, 4)
+    m.set_range(0, 20, 2)  # replaces the ids held one by one
+    m.set_range(2, 0, 0)  # no key
+    assert as_dict(m) == {10: 1, 11: 1, 12: 1, 13: 1, 20: 0, 21: 0}
+    assert m.held_one_by_one() == 0 and 14 not in m and 9 not in m
+    m.set_channel(1, [10, 12])  # a key removed: held id by id
+    assert as_dict(m) == {10: 1, 12: 1, 20: 0, 21: 0} and 11 not in m

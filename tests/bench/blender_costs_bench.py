@@ -165,6 +165,7 @@ def enforcement_on(obj):
     scene.mien.enabled = True
     first = time.perf_counter() - t
     cpu_times.append(time.thread_time() - c)
+    idle[:] = [run_idle_timers()]
     s = sessions.get_session()
     s.model.requirements_load_file(args.requirements)
     edit = s.model.solve(engine.CHOICE_BEST, 0)
@@ -184,7 +185,23 @@ def enforcement_on(obj):
         times.append(time.perf_counter() - t)
         cpu_times.append(time.thread_time() - c)
         _print_profile(prof, "tottime", 20)
+        idle.append(run_idle_timers())
     return times
+
+
+idle = []  # seconds of the timers each switching on leaves for Blender's next idle moment
+
+
+def run_idle_timers():
+    """Run what a build leaves to the timer that Blender calls at its next idle moment (a
+    script in the background has no event loop to call it), as the first event after the
+    switch would: its time, apart from the switch's."""
+    t = time.perf_counter()
+    finish = getattr(sessions, "_finish_builds", None)  # None in an add-on that leaves nothing
+    if finish is not None and bpy.app.timers.is_registered(finish):
+        bpy.app.timers.unregister(finish)
+        finish()
+    return time.perf_counter() - t
 
 
 def _profiler():
@@ -280,8 +297,9 @@ def bench(kind):
     n = len(next(iter(fcurves(obj).values())).keyframe_points)
     first_on, again_on, reopened_on = enforcement_on(obj)
     print("%s: 52 x %d keys; enforcement on %s ms, off and on again %s ms, on after the file "
-          "is opened (its requirements on the Key) %s ms"
-          % (kind, n, ms(first_on), ms(again_on), ms(reopened_on)), flush=True)
+          "is opened (its requirements on the Key) %s ms; then at the next idle moment %s ms"
+          % (kind, n, ms(first_on), ms(again_on), ms(reopened_on), " / ".join(ms(x) for x in idle)),
+          flush=True)
     bpy.ops.ed.undo_push(message="ready")
     first, move, commit = drag(obj, "JawOpen", n // 2)
     bpy.ops.ed.undo_push(message="Move Keyframes")
@@ -309,9 +327,9 @@ def bench(kind):
     print("  undo of withdrawing the set: Mien %s ms (whole undo %s ms); redo: Mien %s ms (whole %s ms)" % (
         "/".join(ms(x) for x in w["undo"]), "/".join(ms(x) for x in w["undo_wall"]),
         "/".join(ms(x) for x in w["redo"]), "/".join(ms(x) for x in w["redo_wall"])), flush=True)
-    print("RESULT %s on %s %s reopened-on %s first-move %s move %s commit %s delete/key %s insert/key %s "
+    print("RESULT %s on %s %s reopened-on %s idle %s first-move %s move %s commit %s delete/key %s insert/key %s "
           "undo %s redo %s undo-delete %s redo-delete %s undo-withdraw %s redo-withdraw %s" % (
-              kind, ms(first_on), ms(again_on), ms(reopened_on), ms(first), ms(move), ms(commit), ms(per_del),
+              kind, ms(first_on), ms(again_on), ms(reopened_on), "/".join(ms(x) for x in idle), ms(first), ms(move), ms(commit), ms(per_del),
               ms(per_ins), ms(statistics.median(u["undo"])), ms(statistics.median(u["redo"])),
               ms(statistics.median(d["undo"])), ms(statistics.median(d["redo"])),
               ms(statistics.median(w["undo"])), ms(statistics.median(w["redo"]))), flush=True)

@@ -101,6 +101,17 @@ MIEN_API mien_status mien_channel_set_cps(mien_model *model, mien_channel_id cha
                                           const double *times, const double *values, int32_t n,
                                           mien_cp_id *out_ids /* n, may be NULL */);
 
+/* Replace all CPs of several channels at once, from keys laid out as Blender stores them:
+ * keys[i] holds 2 * counts[i] floats, the frame and value of each key of channels[i], in
+ * strictly increasing time. The same as mien_channel_set_cps on each channel, as one change:
+ * on an error (the message names the channel and the key) no channel is changed. Channel i's
+ * keys get consecutive ids in time order from out_first_ids[i] (-1 for a channel given no key;
+ * n_channels entries, may be NULL). A channel may appear once. */
+MIEN_API mien_status mien_channels_set_keys(mien_model *model, int32_t n_channels,
+                                            const mien_channel_id *channels,
+                                            const float *const *keys, const int32_t *counts,
+                                            mien_cp_id *out_first_ids);
+
 MIEN_API mien_status mien_cp_channel(const mien_model *model, mien_cp_id cp, mien_channel_id *out);
 MIEN_API mien_status mien_cp_get(const mien_model *model, mien_cp_id cp, double *time, double *value);
 
@@ -383,7 +394,9 @@ MIEN_API mien_status mien_check_mode(mien_model *model, int32_t on);
 /* Requirement texts, pose states, local constraints and expression actions as JSON, with CPs
  * named by (channel, time) so the state survives a reload of the animation. */
 MIEN_API mien_status mien_state_json(const mien_model *model, const char **out);
-/* Restore that state onto a model whose channels and CPs have been loaded. */
+/* Restore that state onto a model whose channels and CPs have been loaded. It moves no key;
+ * requirements that pair channels (symmetry) may insert partner CPs: the channels it changed
+ * are those of mien_model_changed_channels. */
 MIEN_API mien_status mien_state_restore(mien_model *model, const char *json);
 
 /* ---- lip-sync from speech timing tracks (paper 2.3, storyboard requirements) ---------- */

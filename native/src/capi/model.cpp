@@ -143,6 +143,37 @@ MIEN_API mien_status mien_channel_set_cps(mien_model* model, mien_channel_id cha
     });
 }
 
+MIEN_API mien_status mien_channels_set_keys(mien_model* model, int32_t n_channels, const mien_channel_id* channels,
+                                            const float* const* keys, const int32_t* counts, mien_cp_id* out_first_ids) {
+    return transactional(model, [&] {
+        Model& m = model_of(model);
+        MIEN_REQUIRE(n_channels >= 0, "n_channels is negative");
+        MIEN_REQUIRE(n_channels == 0 || (channels && keys && counts), "channels, keys or counts is NULL");
+        const std::span<const mien_channel_id> given(channels, static_cast<size_t>(n_channels));
+        for (size_t i = 0; i < given.size(); ++i) {
+            check_channel(m, given[i]);
+            MIEN_REQUIRE(counts[i] >= 0, fmt::format("channel '{}': the count of keys is negative", m.channel(given[i]).name));
+            MIEN_REQUIRE(counts[i] == 0 || keys[i], fmt::format("channel '{}': its keys are NULL", m.channel(given[i]).name));
+            if (std::find(given.begin(), given.begin() + static_cast<std::ptrdiff_t>(i), given[i]) != given.begin() + static_cast<std::ptrdiff_t>(i))
+                fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("channel '{}' is given twice", m.channel(given[i]).name));
+        }
+        m.clear_changed_channels();
+        std::vector<double> times, values;
+        for (size_t i = 0; i < given.size(); ++i) {
+            const auto n = static_cast<size_t>(counts[i]);
+            times.resize(n);
+            values.resize(n);
+            for (size_t j = 0; j < n; ++j) {
+                times[j] = keys[i][2 * j];
+                values[j] = keys[i][2 * j + 1];
+            }
+            const std::vector<CpId> ids = m.set_cps(given[i], times, values);
+            if (out_first_ids) out_first_ids[i] = ids.empty() ? -1 : ids.front();
+        }
+        return MIEN_OK;
+    });
+}
+
 MIEN_API mien_status mien_cp_channel(const mien_model* model, mien_cp_id cp, mien_channel_id* out) {
     return guarded([&] {
         MIEN_REQUIRE(out, "out is NULL");

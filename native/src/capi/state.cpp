@@ -139,6 +139,7 @@ mien_status mien_state_restore(mien_model* model, const char* text) {
             if (doc.value("mien_state", 0) != kStateVersion)
                 fail(MIEN_ERROR_PARSE, fmt::format("state: unknown version (expected \"mien_state\": {})", kStateVersion));
             Model& m = model->model;
+            m.clear_changed_channels();
             clear_state(m, *model->requirements);
             RequirementsState& s = *model->requirements;
             const json rig = doc.value("rig_map", json::object());

@@ -447,7 +447,7 @@ void Model::drop_dead_template_tuples(ChannelId c) {
     }
 }
 
-void Model::add_ordering(ChannelId c, int32_t index) {
+ConstraintId Model::add_ordering_constraint(ChannelId c, int32_t index) {
     const auto& list = channels_[c].cps;
     Constraint k;
     k.kind = ConstraintKind::Difference;
@@ -456,9 +456,10 @@ void Model::add_ordering(ChannelId c, int32_t index) {
     k.vars[1] = cp(list[static_cast<size_t>(index - 1)]).time_var;
     k.allowed = ordering_gap();
     k.requirement = kBuiltinOrdering;
-    ConstraintId id = add_constraint(k, 0);
-    insert_ordering(c, index - 1, id);
+    return add_constraint(k, 0);
 }
+
+void Model::add_ordering(ChannelId c, int32_t index) { insert_ordering(c, index - 1, add_ordering_constraint(c, index)); }
 
 void Model::rebuild_ordering(ChannelId c) {
     for (ConstraintId k : ordering_[c]) remove_constraint(k);
@@ -466,9 +467,13 @@ void Model::rebuild_ordering(ChannelId c) {
         auto old = std::make_shared<std::vector<ConstraintId>>(std::move(ordering_[c]));
         on_undo([c, old](Model& m) { m.ordering_[c] = std::move(*old); });
     }
-    ordering_[c].clear();
+    // The whole old list comes back on a rollback, so the new one is built without an inverse
+    // per entry (a closure per key when a take is loaded).
+    auto& ordering = ordering_[c];
+    ordering.clear();
     const auto n = static_cast<int32_t>(channels_[c].cps.size());
-    for (int32_t i = 1; i < n; ++i) add_ordering(c, i);
+    ordering.reserve(static_cast<size_t>(std::max(n - 1, 0)));
+    for (int32_t i = 1; i < n; ++i) ordering.push_back(add_ordering_constraint(c, i));
 }
 
 // ---- constraints ---------------------------------------------------------------------------

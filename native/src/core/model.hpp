@@ -248,7 +248,8 @@ private:
     void reexpand_next_to(ChannelId c, CpId inserted, CpId removed, int32_t index);
     bool expands_locally(const Template& t) const;
     void remove_cp_one(CpId id);
-    void add_ordering(ChannelId c, int32_t index);  // ordering constraint between index-1 and index
+    ConstraintId add_ordering_constraint(ChannelId c, int32_t index);  // between index-1 and index
+    void add_ordering(ChannelId c, int32_t index);  // the same, inserted in the channel's ordering list
     void rebuild_ordering(ChannelId c);
     void expand(RequirementId id);                 // (re)expand a posed requirement everywhere
     void expand_channel(RequirementId id, ChannelId c);

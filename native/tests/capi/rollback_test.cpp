@@ -18,6 +18,7 @@
 #include "core/domain_store.hpp"
 #include "core/propagator.hpp"
 #include "mien/mien.h"
+#include "support/face_take.hpp"
 
 namespace {
 
@@ -30,35 +31,8 @@ mien_status commit_or_cancel(mien_edit* edit) {
     return status;
 }
 
-const char* kChannels[] = {"jawOpen", "eyeBlinkLeft", "eyeBlinkRight", "mouthSmileLeft", "mouthSmileRight"};
-
-const char* kFace = R"(set = "face"
-source = "physical"
-
-[[requirement]]
-name = "range"
-scope = "general"
-constraint = "v in [0, 0.95]"
-
-[[requirement]]
-name = "speed"
-scope = "general"
-constraint = "(v1 - v0) / (t1 - t0) in [-9/s, 9/s]"
-
-[[requirement]]
-name = "smile-even"
-scope = "coupled"
-channels = ["mouthSmileLeft", "mouthSmileRight"]
-align = true
-constraint = "v0 - v1 in [-0.25, 0.25]"
-
-[[requirement]]
-name = "jaw-late"
-scope = "channel"
-channel = "jawOpen"
-during = ["1s", "2s"]
-constraint = "v <= 0.7"
-)";
+const auto& kChannels = test_data::kFaceChannels;
+const char* const kFace = test_data::kFaceRequirements;
 
 std::string extra_set(int n, double speed) {
     return fmt::format(R"(set = "extra{0}"
@@ -270,8 +244,25 @@ mien_status random_call(mien_model* h, std::mt19937_64& rng, std::string& what, 
                 v.push_back(0.2 + 0.02 * pick(5));
             }
             if (n > 2 && pick(4) == 0) std::swap(t[0], t[1]);  // not increasing
-            what = fmt::format("set {} keys on {}", n, kChannels[c]);
-            return mien_channel_set_cps(h, c, t.data(), v.data(), n, nullptr);
+            if (pick(2)) {
+                what = fmt::format("set {} keys on {}", n, kChannels[c]);
+                return mien_channel_set_cps(h, c, t.data(), v.data(), n, nullptr);
+            }
+            // The same keys on c and on up to two more channels in one call; a channel given
+            // twice or one channel's keys out of order fail it whole.
+            std::vector<mien_channel_id> channels{c};
+            for (int more = pick(3); more > 0; --more) channels.push_back(pick(5));
+            std::vector<float> keys;
+            for (int i = 0; i < n; ++i) {
+                keys.push_back(static_cast<float>(t[static_cast<size_t>(i)]));
+                keys.push_back(static_cast<float>(v[static_cast<size_t>(i)]));
+            }
+            std::vector<const float*> pointers(channels.size(), keys.data());
+            std::vector<int32_t> counts(channels.size(), n);
+            std::vector<mien_cp_id> first(channels.size());
+            what = fmt::format("set {} keys on {} channels from {}", n, channels.size(), kChannels[c]);
+            return mien_channels_set_keys(h, static_cast<int32_t>(channels.size()), channels.data(), pointers.data(),
+                                          counts.data(), first.data());
         }
         case 10: {
             const double start = pick(100) - 5.0;

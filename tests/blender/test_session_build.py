@@ -1,0 +1,134 @@
+"""Building a session: every channel loaded in one engine call, the channels the engine refuses
+loaded one by one (sorted first where Blender holds them unsorted), the state restored without
+reading back the channels it did not change, and the work left for Blender's first idle moment."""
+import bpy
+import pytest
+
+from conftest import FACE_SET, REQ_KEY_GAP, deselect_all, fcurve, keys, load_requirements, make_face, move_key, select, update
+from mien import curves, engine, sessions
+
+SMILES_PAIRED = FACE_SET + '''[[requirement]]
+name = "smile symmetry"
+scope = "coupled"
+channels = ["SmileLeft", "SmileRight"]
+align = true
+constraint = "v0 - v1 in [-0.3, 0.3]"
+'''
+
+
+def face():
+    smile = [(1, 0.1), (10, 0.4), (20, 0.1)]
+    return make_face({"JawOpen": [(f, 0.2) for f in range(1, 61, 3)], "SmileLeft": list(smile),
+                      "SmileRight": list(smile)})
+
+
+def model_keys(s, name):
+    _ids, ts, vs = s.model.channel_get_cps(s.channels[s.by_name[name]].cid)
+    return list(zip(ts, vs))
+
+
+def test_every_channel_is_loaded_in_one_call(enable, monkeypatch):
+    obj = face()
+    calls = []
+    orig = engine.Model.channels_set_keys
+    monkeypatch.setattr(engine.Model, "channels_set_keys",
+                        lambda self, channels, co: (calls.append(list(channels)), orig(self, channels, co))[1])
+    s = enable()
+    assert len(calls) == 1 and len(calls[0]) == 3
+    for name in ("JawOpen", "SmileLeft", "SmileRight"):
+        ch = s.channels[s.by_name[name]]
+        assert [(t, pytest.approx(v)) for t, v in keys(obj, name)] == model_keys(s, name)
+        assert ch.good.ids == s.model.channel_get_cps(ch.cid)[0]
+        assert all(s.cp_channel[cp] == s.by_name[name] for cp in ch.good.ids)
+    assert s.build_error == ""
+
+
+def test_a_channel_the_engine_refuses_is_named_and_the_others_load(enable):
+    obj = face()
+    kp = fcurve(obj, "SmileRight").keyframe_points
+    kp[2].co = (2e6, 0.1)  # beyond the engine's time domain (a million frames either side of 0)
+    s = enable()
+    right = s.channels[s.by_name["SmileRight"]]
+    assert "SmileRight" in s.build_error and "outside the time domain" in right.error
+    assert right.good is None
+    assert len(model_keys(s, "JawOpen")) == 20 and len(model_keys(s, "SmileLeft")) == 3
+
+
+def test_unsorted_keys_are_sorted_and_the_take_still_loads_whole(enable):
+    obj = face()
+    fcurve(obj, "JawOpen").keyframe_points[0].co = (5.5, 0.2)  # out of order until update()
+    s = enable()
+    assert s.build_error == ""
+    times = [t for t, _v in keys(obj, "JawOpen")]
+    assert times == sorted(times) and 5.5 in times
+    assert [t for t, _v in model_keys(s, "JawOpen")] == times
+    assert len(model_keys(s, "SmileLeft")) == 3
+
+
+def test_a_restored_state_inserts_the_partner_keys_it_pairs(enable):
+    obj = face()
+    s = enable()
+    load_requirements(s, SMILES_PAIRED)
+    sessions.flush()
+    bpy.context.scene.mien.enabled = False
+    kp = fcurve(obj, "SmileRight").keyframe_points
+    kp.remove(kp[1])  # while enforcement is off: the pair loses its partner at frame 10
+    sessions.drop_sessions()  # what opening the file does
+    s = enable()
+    assert [t for t, _v in keys(obj, "SmileRight")] == [1.0, 10.0, 20.0]
+    assert [t for t, _v in model_keys(s, "SmileRight")] == [1.0, 10.0, 20.0]
+    right = s.channels[s.by_name["SmileRight"]]
+    assert right.good.ids == s.model.channel_get_cps(right.cid)[0]
+    assert [t for t, _v in keys(obj, "JawOpen")] == [float(f) for f in range(1, 61, 3)]
+
+
+def test_the_build_leaves_the_key_memo_to_the_first_idle_moment(enable, monkeypatch):
+    obj = face()
+    s = enable()
+    assert s.unfinished and bpy.app.timers.is_registered(sessions._finish_builds)
+    bpy.app.timers.unregister(sessions._finish_builds)
+    sessions._finish_builds()  # what Blender's timer runs once it is idle
+    assert not s.unfinished
+    deselect_all(obj)
+    select(obj, "SmileLeft", {1})
+    update()  # the selection changed that curve's memory
+    reads = []
+    orig = curves.read_co
+    monkeypatch.setattr(curves, "read_co", lambda fc: (reads.append(fc.data_path), orig(fc))[1])
+    move_key(obj, "SmileLeft", 1, 10, 0.35)
+    update()
+    assert reads == [fcurve(obj, "SmileLeft").data_path]  # the others compared in memory only
+    monkeypatch.undo()
+    sessions.flush()
+    assert model_keys(s, "SmileLeft")[1] == (10.0, pytest.approx(0.35, abs=1e-4))
+
+
+def test_an_edit_before_the_idle_moment_is_enforced_and_the_memo_then_holds_it(enable):
+    obj = face()
+    s = enable()
+    fcurve(obj, "JawOpen").keyframe_points[4].co = (13.0, 0.6)  # a script, before any idle moment
+    update()
+    sessions.flush()
+    assert model_keys(s, "JawOpen")[4] == (13.0, pytest.approx(0.6, abs=1e-4))
+    bpy.app.timers.unregister(sessions._finish_builds)
+    sessions._finish_builds()
+    fc = fcurve(obj, "JawOpen")
+    assert s.key_memo.read_co(fc).tobytes() == curves.read_co(fc).tobytes()
+
+
+def test_a_refused_insert_after_the_build_leaves_the_selection_as_blender_shows_it(enable):
+    """The build does not read the selection: writing its state back leaves each key's
+    selection as it is."""
+    obj = make_face({"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)]})
+    s = enable()
+    load_requirements(s, REQ_KEY_GAP)
+    bpy.context.scene.mien.block_keep_timing = True  # no key may move to make room
+    before = keys(obj, "JawOpen")
+    deselect_all(obj)
+    select(obj, "JawOpen", {2})
+    kb = obj.data.shape_keys.key_blocks["JawOpen"]
+    kb.value = 0.4
+    kb.keyframe_insert("value", frame=12)  # 2 frames after a key: the gap breaks
+    update()
+    assert keys(obj, "JawOpen") == before
+    assert [k.select_control_point for k in fcurve(obj, "JawOpen").keyframe_points] == [False, False, True, False]
