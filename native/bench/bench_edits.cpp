@@ -1,7 +1,7 @@
 // What the edits around a drag cost on a long take, through the C ABI alone (so the same
 // file builds against any version of the library, for before/after series): loading a take,
 // inserting and removing a key, adding and removing a local constraint, withdrawing and posing
-// a requirement set on one channel, and many such cycles in a row. 52 ARKit channels of N keys
+// a requirement set on one channel and one over every channel, and many such cycles in a row. 52 ARKit channels of N keys
 // each, three frames apart, with a range on every key and a speed limit between neighbours.
 #include <benchmark/benchmark.h>
 
@@ -184,6 +184,31 @@ void BM_WithdrawOrPose(benchmark::State& state) {
     }
 }
 
+// The set every key is under (a range on each key, a speed limit between neighbours, on all
+// 52 channels), withdrawn and posed again: what undoing or redoing its withdrawal costs.
+void BM_WithdrawPoseAll(benchmark::State& state) {
+    Take& take = cached_take(static_cast<int>(state.range(0)));
+    for (auto _ : state) {
+        expect_ok(mien_set_posed(take.m, "physical", 0), &state, "withdraw");
+        expect_ok(mien_set_posed(take.m, "physical", 1), &state, "pose");
+    }
+    state.counters["ops_per_iteration"] = 2;
+}
+
+// The same, one half timed.
+void BM_WithdrawOrPoseAll(benchmark::State& state) {
+    Take& take = cached_take(static_cast<int>(state.range(0)));
+    const int timed = static_cast<int>(state.range(1));
+    for (auto _ : state) {
+        for (const int posed : {0, 1}) {
+            if (posed != timed) state.PauseTiming();
+            expect_ok(mien_set_posed(take.m, "physical", posed), &state, posed ? "pose" : "withdraw");
+            if (posed != timed) state.ResumeTiming();
+        }
+    }
+    state.counters["constraints"] = 52.0 * (2 * take.n - 1);
+}
+
 // 10,000 random cycles (insert, remove, a one-key change, a local constraint added and
 // removed, and every tenth cycle a one-channel set withdrawn and posed), on a fresh take: the
 // CPU time of the last thousand against the first, and
@@ -247,6 +272,11 @@ BENCHMARK(BM_WithdrawOrPose)
     ->ArgsProduct({{1000, 4000, 16000}, {0, 1}})
     ->ArgNames({"n", "posed"})
     ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_WithdrawPoseAll)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_WithdrawOrPoseAll)
+    ->ArgsProduct({{1000, 4000, 16000}, {0, 1}})
+    ->ArgNames({"n", "posed"})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ManyCycles)->Arg(1000)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 BENCHMARK_MAIN();

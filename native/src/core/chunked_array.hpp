@@ -1,11 +1,12 @@
 // An array that grows by fixed blocks of 2^kShift elements instead of by doubling. The model's
 // per-variable and per-constraint arrays are most of its memory, and a doubling vector holds
 // up to twice what it uses and copies all of it at each growth: on a take of 100,000 keys,
-// a third of the model's heap was spare capacity. Here the spare part is at most one block,
-// and elements never move once added. The first block grows like a vector, so a small model
+// a third of the model's heap was spare capacity. Here the spare part is at most one block
+// (or what truncate is told to keep), and elements never move once added. The first block grows like a vector, so a small model
 // stays small.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <utility>
 #include <vector>
@@ -26,29 +27,42 @@ public:
 
     template <class... Args>
     T& emplace_back(Args&&... args) {
-        if ((size_ >> kShift) == blocks_.size()) {
+        const size_t block = size_ >> kShift;
+        if (block == blocks_.size()) {
             blocks_.emplace_back();
-            if (blocks_.size() > 1) blocks_.back().reserve(kBlock);
+            if (block > 0) blocks_.back().reserve(kBlock);
         }
-        T& added = blocks_.back().emplace_back(std::forward<Args>(args)...);
+        T& added = blocks_[block].emplace_back(std::forward<Args>(args)...);
         ++size_;
         return added;
     }
     void push_back(const T& value) { emplace_back(value); }
     void push_back(T&& value) { emplace_back(std::move(value)); }
+    // Keeps the block it empties (truncate frees it).
+    void pop_back() {
+        --size_;
+        blocks_[size_ >> kShift].pop_back();
+    }
 
-    // Drops the elements from index n on.
-    void truncate(size_t n) {
-        if (n >= size_) return;
-        blocks_.resize((n + kBlock - 1) >> kShift);
-        if (!blocks_.empty()) {
-            auto& last = blocks_.back();
-            last.erase(last.begin() + static_cast<std::ptrdiff_t>(n - ((blocks_.size() - 1) << kShift)), last.end());
+    // Drops the elements from index n on. Blocks left empty are freed, except that the array
+    // keeps its first `kept` blocks allocated, to grow into again without fresh pages.
+    void truncate(size_t n, size_t kept = 0) {
+        if (n < size_) {
+            const size_t used = blocks_for(n);
+            for (size_t b = used; b < blocks_for(size_); ++b) blocks_[b].clear();
+            if (used > 0) {
+                auto& last = blocks_[used - 1];
+                last.erase(last.begin() + static_cast<std::ptrdiff_t>(n - ((used - 1) << kShift)), last.end());
+            }
+            size_ = n;
         }
-        size_ = n;
+        const size_t keep = std::max(blocks_for(size_), kept);
+        if (blocks_.size() > keep) blocks_.resize(keep);
     }
 
 private:
+    static size_t blocks_for(size_t n) { return (n + kBlock - 1) >> kShift; }
+
     std::vector<std::vector<T>> blocks_;
     size_t size_ = 0;
 };

@@ -48,16 +48,26 @@ public:
         data()[size()] = id;
         ++size_;
     }
+    // Room for `n` ids, so that pushing up to there cannot fail.
+    void reserve(uint32_t n) {
+        while (capacity() < n) grow();
+    }
+    // Where an id is, or -1.
+    int32_t index_of(ConstraintId id) const {
+        const ConstraintId* it = std::find(begin(), end(), id);
+        return it == end() ? -1 : static_cast<int32_t>(it - begin());
+    }
     // Remove one occurrence: the last entry takes its place. Returns where it was, or -1 if
     // absent.
     int32_t erase(ConstraintId id) {
+        const int32_t position = index_of(id);
+        if (position >= 0) erase_at(position);
+        return position;
+    }
+    void erase_at(int32_t position) {
         ConstraintId* d = data();
-        ConstraintId* last = d + size();
-        ConstraintId* it = std::find(d, last, id);
-        if (it == last) return -1;
-        *it = *(last - 1);
+        d[position] = d[size() - 1];
         --size_;
-        return static_cast<int32_t>(it - d);
     }
     // Undo erase(id) that returned `position`: the list is exactly as before it.
     void unerase(ConstraintId id, int32_t position) {

@@ -1,6 +1,7 @@
 #include "core/model.hpp"
 
 #include <algorithm>
+#include <array>
 #include <climits>
 #include <cmath>
 #include <fmt/format.h>
@@ -510,18 +511,32 @@ ConstraintId Model::add_constraint(const Constraint& c, uint8_t pattern) {
         fail(MIEN_ERROR_INVALID_ARGUMENT, "an expression constraint needs an expression over its variables");
     const ConstraintCore core = ConstraintCore::on_grids(
         c, [&](VarId v) { return vars_[v].kind == VarKind::Time; }, [&](VarId v) -> const Grid& { return grid_of(v); });
-    ConstraintId id;
-    UndoLog::Op unlink = UndoLog::Op::Unlink;
-    uint8_t old_flags = 0;
-    if (!free_constraint_ids_.empty()) {
-        id = free_constraint_ids_.back();
-        free_constraint_ids_.pop_back();
-        if (free_constraint_ids_.size() < untouched_free_constraints_) {
+    // Which lists it joins: each slot's variable's, once. Their room is made first and the
+    // inverses are recorded before the lists change, so a failure leaves nothing half done.
+    const bool reused = !free_constraint_ids_.empty();
+    const ConstraintId id = reused ? free_constraint_ids_.back() : static_cast<ConstraintId>(cores_.size());
+    uint32_t joins = 0, logged = 0;
+    for (int i = 0; i < c.arity; ++i) {
+        const VarId v = c.vars[i];
+        bool listed = var_constraints_[v].contains(id);
+        for (int j = 0; j < i; ++j) listed = listed || c.vars[j] == v;
+        if (listed) continue;
+        joins |= 1u << i;
+        if (logs_var(v)) logged |= 1u << i;
+        var_constraints_[v].reserve(var_constraints_[v].size() + 1);
+    }
+    if (!reused) {
+        cores_.push_back(core);
+        patterns_.push_back(pattern);
+        // Appended: dropped whole on rollback, so only the lists that existed before need it.
+        if (logged) undo_.record_constraint(UndoLog::Op::Unlink, id, logged, 0);
+    } else {
+        const bool untouched = free_constraint_ids_.size() <= untouched_free_constraints_;
+        if (untouched) {
             // Freed before the change began: a dead slot shows only its core's flags, so the
             // rest of it need not be kept.
-            untouched_free_constraints_ = free_constraint_ids_.size();
-            unlink = UndoLog::Op::FreeReused;
-            old_flags = cores_[id].flags;
+            if (changing()) undo_.record_constraint(UndoLog::Op::FreeReused, id, logged, cores_[id].flags);
+            untouched_free_constraints_ = free_constraint_ids_.size() - 1;
         } else if (changing()) {
             // Freed during this change, which may yet revive it: keep all of it.
             on_undo([id, old_core = cores_[id], old_pattern = patterns_[id]](Model& m) {
@@ -530,24 +545,16 @@ ConstraintId Model::add_constraint(const Constraint& c, uint8_t pattern) {
                 m.free_constraint_ids_.push_back(id);
             });
         }
+        free_constraint_ids_.pop_back();
         cores_[id] = core;
         patterns_[id] = pattern;
-    } else {
-        id = static_cast<ConstraintId>(cores_.size());
-        cores_.push_back(core);
-        patterns_.push_back(pattern);
+        // After the slot's inverse, so the lists are taken back before the slot.
+        if (!untouched && logged) undo_.record_constraint(UndoLog::Op::Unlink, id, logged, 0);
     }
-    // One record for the slot and the lists: it names each list only once the id is in it.
-    if (changing()) on_undo(UndoLog::Record{.op = unlink, .a = id, .position = old_flags});
-    for (int i = 0; i < c.arity; ++i) {
-        const VarId v = c.vars[i];
-        auto& list = var_constraints_[v];
-        if (list.contains(id)) continue;
-        list.push_back(id);
-        if (logs_var(v)) undo_.last().b |= 1u << i;
-    }
+    for (int i = 0; i < c.arity; ++i)
+        if (joins & (1u << i)) var_constraints_[c.vars[i]].push_back(id);
     ++alive_constraints_;
-    journal_.added.push_back(id);
+    if (!journal_.overflowed) journal_.added.push_back(id);
     note_journal();
     return id;
 }
@@ -556,18 +563,58 @@ void Model::remove_constraint(ConstraintId id) {
     if (id >= cores_.size() || !cores_[id].alive()) return;
     fail_if_injected();
     ConstraintCore& c = cores_[id];
+    // Where it is in each slot's variable's list (a variable in two slots lists it once), and
+    // the inverse recorded before the lists change.
+    std::array<int32_t, 4> at{-1, -1, -1, -1};
     for (int i = 0; i < c.arity; ++i) {
-        const VarId v = c.vars[i];
-        const int32_t position = var_constraints_[v].erase(id);
-        if (position >= 0 && logs_var(v))
-            on_undo(UndoLog::Record{.op = UndoLog::Op::Relink, .a = v, .b = id, .position = position});
-        journal_.loosened.push_back(v);
+        bool repeated = false;
+        for (int j = 0; j < i; ++j) repeated = repeated || c.vars[j] == c.vars[i];
+        if (!repeated) at[i] = var_constraints_[c.vars[i]].index_of(id);
     }
-    if (changing()) on_undo(UndoLog::Record{.op = UndoLog::Op::ReviveConstraint, .a = id});
-    c.flags &= static_cast<uint8_t>(~ConstraintCore::kAlive);
     free_constraint_ids_.push_back(id);
+    if (changing()) {
+        try {
+            record_removal(id, at);
+        } catch (...) {
+            free_constraint_ids_.pop_back();
+            throw;
+        }
+    }
+    for (int i = 0; i < c.arity; ++i)
+        if (at[i] >= 0) var_constraints_[c.vars[i]].erase_at(at[i]);
+    c.flags &= static_cast<uint8_t>(~ConstraintCore::kAlive);
     --alive_constraints_;
+    if (!journal_.overflowed)
+        for (int i = 0; i < c.arity; ++i) journal_.loosened.push_back(c.vars[i]);
     note_journal();
+}
+
+void Model::record_removal(ConstraintId id, const std::array<int32_t, 4>& at) {
+    const ConstraintCore& c = cores_[id];
+    std::array<int32_t, 4> relink{-1, -1, -1, -1};
+    bool fits = true;
+    for (int i = 0; i < c.arity; ++i) {
+        if (at[i] >= 0 && logs_var(c.vars[i])) relink[i] = at[i];
+        fits = fits && relink[i] < static_cast<int32_t>(UndoLog::kNotListed);
+    }
+    if (!fits) {
+        // A list too long for a byte: one closure, so the inverse is still all or nothing.
+        on_undo([id, relink](Model& m) { m.reinstate(id, relink); });
+        return;
+    }
+    uint32_t packed = 0;
+    for (int i = 0; i < 4; ++i)
+        packed |= (relink[i] >= 0 ? static_cast<uint32_t>(relink[i]) : UndoLog::kNotListed) << (8 * i);
+    undo_.record_constraint(UndoLog::Op::Reinstate, id, packed, 0);
+}
+
+void Model::reinstate(ConstraintId id, const std::array<int32_t, 4>& relink) {
+    free_constraint_ids_.pop_back();
+    ConstraintCore& k = cores_[id];
+    k.flags |= ConstraintCore::kAlive;
+    // The lists changed one slot after another: back from the last.
+    for (int i = k.arity - 1; i >= 0; --i)
+        if (relink[i] >= 0) var_constraints_[k.vars[i]].unerase(id, relink[i]);
 }
 
 void Model::undo_record(const UndoLog::Record& r) {
@@ -588,13 +635,15 @@ void Model::undo_record(const UndoLog::Record& r) {
             free_constraint_ids_.push_back(r.a);
             break;
         }
-        case UndoLog::Op::Relink:
-            var_constraints_[r.a].unerase(r.b, r.position);
+        case UndoLog::Op::Reinstate: {
+            std::array<int32_t, 4> relink{};
+            for (int i = 0; i < 4; ++i) {
+                const uint32_t position = (r.b >> (8 * i)) & 0xFFu;
+                relink[i] = position == UndoLog::kNotListed ? -1 : static_cast<int32_t>(position);
+            }
+            reinstate(r.a, relink);
             break;
-        case UndoLog::Op::ReviveConstraint:
-            free_constraint_ids_.pop_back();
-            cores_[r.a].flags |= ConstraintCore::kAlive;
-            break;
+        }
     }
 }
 

@@ -2,6 +2,7 @@
 // value are variables, the constraints over them, and the requirements they came from.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -220,6 +221,10 @@ private:
     // ordering), and one taken away.
     ConstraintId add_constraint(const Constraint& c, uint8_t pattern);
     void remove_constraint(ConstraintId id);
+    // The inverse of removing constraint id, which is at[i] in its slot i's variable's list
+    // (-1: not there), and its replay: alive again and back where relink[i] says (-1: nothing).
+    void record_removal(ConstraintId id, const std::array<int32_t, 4>& at);
+    void reinstate(ConstraintId id, const std::array<int32_t, 4>& relink);
     Interval ordering_gap() const;
     VarId new_var(VarKind kind, CpId cp, double exact);
     void free_var(VarId v);
