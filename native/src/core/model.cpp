@@ -18,6 +18,9 @@ constexpr size_t kMaxPatterns = 256;
 // A variable names its CP in 32 bits.
 constexpr CpId kMaxCps = INT32_MAX;
 
+// A stand-in for the variable a pattern's slot names, the same for the same slot only.
+VarId stand_in(Slot slot) { return slot.cp * 2u + (slot.kind == VarKind::Time ? 0u : 1u); }
+
 }  // namespace
 
 Model::Model(ModelOptions options) : options_(options) {
@@ -509,17 +512,22 @@ ConstraintId Model::add_constraint(const Constraint& c, uint8_t pattern) {
              fmt::format("constraint interval [{}, {}] is empty or not a number", c.allowed.lo, c.allowed.hi));
     if (c.kind == ConstraintKind::General && (!c.expr || c.expr->slot_count() > c.arity))
         fail(MIEN_ERROR_INVALID_ARGUMENT, "an expression constraint needs an expression over its variables");
-    const ConstraintCore core = ConstraintCore::on_grids(
-        c, [&](VarId v) { return vars_[v].kind == VarKind::Time; }, [&](VarId v) -> const Grid& { return grid_of(v); });
+    return link_constraint(
+        ConstraintCore::on_grids(
+            c, [&](VarId v) { return vars_[v].kind == VarKind::Time; }, [&](VarId v) -> const Grid& { return grid_of(v); }),
+        pattern);
+}
+
+ConstraintId Model::link_constraint(const ConstraintCore& core, uint8_t pattern) {
     // Which lists it joins: each slot's variable's, once. Their room is made first and the
     // inverses are recorded before the lists change, so a failure leaves nothing half done.
     const bool reused = !free_constraint_ids_.empty();
     const ConstraintId id = reused ? free_constraint_ids_.back() : static_cast<ConstraintId>(cores_.size());
     uint32_t joins = 0, logged = 0;
-    for (int i = 0; i < c.arity; ++i) {
-        const VarId v = c.vars[i];
-        bool listed = var_constraints_[v].contains(id);
-        for (int j = 0; j < i; ++j) listed = listed || c.vars[j] == v;
+    for (int i = 0; i < core.arity; ++i) {
+        const VarId v = core.vars[i];
+        bool listed = false;
+        for (int j = 0; j < i; ++j) listed = listed || core.vars[j] == v;
         if (listed) continue;
         joins |= 1u << i;
         if (logs_var(v)) logged |= 1u << i;
@@ -551,8 +559,8 @@ ConstraintId Model::add_constraint(const Constraint& c, uint8_t pattern) {
         // After the slot's inverse, so the lists are taken back before the slot.
         if (!untouched && logged) undo_.record_constraint(UndoLog::Op::Unlink, id, logged, 0);
     }
-    for (int i = 0; i < c.arity; ++i)
-        if (joins & (1u << i)) var_constraints_[c.vars[i]].push_back(id);
+    for (int i = 0; i < core.arity; ++i)
+        if (joins & (1u << i)) var_constraints_[core.vars[i]].push_back(id);
     ++alive_constraints_;
     if (!journal_.overflowed) journal_.added.push_back(id);
     note_journal();
@@ -827,7 +835,8 @@ void Model::expand_channel(RequirementId id, ChannelId c) {
     Requirement& r = requirements_[static_cast<size_t>(id)];
     const Template& t = r.tmpl;
     std::vector<TupleKey> tuples;
-    auto in_range = [&](CpId p) { return t.time_range.contains(cp_time(p)); };
+    const bool whole_take = t.time_range.lo == -kInf && t.time_range.hi == kInf;
+    auto in_range = [&](CpId p) { return whole_take || t.time_range.contains(cp_time(p)); };
     switch (t.tuples) {
         case TupleKind::EachCp:
             for (CpId p : channels_[c].cps)
@@ -890,8 +899,9 @@ void Model::sync_tuples(RequirementId id, std::vector<TupleKey> tuples, bool res
         const auto& patterns = requirements_[static_cast<size_t>(id)].tmpl.patterns;
         std::vector<ConstraintId> made;
         made.reserve(tuples.size() * patterns.size());
+        const std::vector<ConstraintCore> cores = tuples.empty() ? std::vector<ConstraintCore>{} : pattern_cores(id);
         for (const TupleKey& tuple : tuples)
-            for (const auto& p : patterns) made.push_back(instantiate(p, tuple, id));
+            for (size_t k = 0; k < patterns.size(); ++k) made.push_back(instantiate(cores[k], patterns[k], tuple, id));
         requirements_[static_cast<size_t>(id)].tuples[slot].assign(std::move(tuples), std::move(made),
                                                                     static_cast<uint32_t>(patterns.size()));
         return;
@@ -921,7 +931,8 @@ void Model::add_tuple(RequirementId id, size_t slot, const TupleKey& tuple) {
     const auto& patterns = requirements_[static_cast<size_t>(id)].tmpl.patterns;
     std::vector<ConstraintId> made;
     made.reserve(patterns.size());
-    for (const auto& p : patterns) made.push_back(instantiate(p, tuple, id));
+    const std::vector<ConstraintCore> cores = pattern_cores(id);
+    for (size_t k = 0; k < patterns.size(); ++k) made.push_back(instantiate(cores[k], patterns[k], tuple, id));
     TupleTable& table = requirements_[static_cast<size_t>(id)].tuples[slot];
     if (logs_requirement(id))
         on_undo([id, slot, tuple](Model& m) {
@@ -1012,17 +1023,43 @@ void Model::reexpand_next_to(ChannelId c, CpId inserted, CpId removed, int32_t i
     }
 }
 
-ConstraintId Model::instantiate(const ConstraintPattern& p, const TupleKey& tuple, RequirementId req) {
+std::vector<ConstraintCore> Model::pattern_cores(RequirementId req) const {
+    const auto& patterns = requirements_[static_cast<size_t>(req)].tmpl.patterns;
+    std::vector<ConstraintCore> cores;
+    cores.reserve(patterns.size());
+    for (const ConstraintPattern& p : patterns) {
+        if (p.kind == ConstraintKind::General && (!p.expr || p.expr->slot_count() > p.arity))
+            fail(MIEN_ERROR_INVALID_ARGUMENT, "an expression constraint needs an expression over its variables");
+        // Stand-ins for the variables, equal exactly where the slots are: the core depends on
+        // the variables only through their kinds and which of them are one.
+        cores.push_back(ConstraintCore::on_grids(
+            mien::instantiate(p, req, stand_in), [](VarId v) { return v % 2 == 0; },
+            [&](VarId v) -> const Grid& { return grid(v % 2 == 0 ? VarKind::Time : VarKind::Value); }));
+    }
+    return cores;
+}
+
+ConstraintId Model::instantiate(const ConstraintCore& pattern_core, const ConstraintPattern& p, const TupleKey& tuple,
+                                RequirementId req) {
     const Template& t = requirements_[static_cast<size_t>(req)].tmpl;
     // A fixed template's tuple is its own CPs; the key names only the first two.
     auto cp_at = [&](uint8_t i) { return t.tuples == TupleKind::Fixed ? t.cps[i] : i == 0 ? tuple.first : tuple.second; };
+    auto var_of = [&](Slot slot) {
+        const ControlPoint& point = cp(cp_at(slot.cp));
+        return slot.kind == VarKind::Time ? point.time_var : point.value_var;
+    };
     const auto pattern = static_cast<uint8_t>(&p - t.patterns.data());
-    return add_constraint(mien::instantiate(p, req,
-                                            [&](Slot slot) {
-                                                const ControlPoint& point = cp(cp_at(slot.cp));
-                                                return slot.kind == VarKind::Time ? point.time_var : point.value_var;
-                                            }),
-                          pattern);
+    ConstraintCore core = pattern_core;
+    bool same_equalities = true;
+    for (int i = 0; i < p.arity; ++i) {
+        core.vars[i] = var_of(p.slots[i]);
+        for (int j = 0; j < i; ++j)
+            same_equalities = same_equalities && (core.vars[i] == core.vars[j]) == (stand_in(p.slots[i]) == stand_in(p.slots[j]));
+    }
+    // Two CPs of a fixed tuple can be one: then the pattern's core does not apply.
+    if (!same_equalities) return add_constraint(mien::instantiate(p, req, var_of), pattern);
+    fail_if_injected();
+    return link_constraint(core, pattern);
 }
 
 void Model::clear_changed_channels() { changed_channels_.clear(); }

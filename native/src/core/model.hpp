@@ -220,6 +220,8 @@ private:
     // A constraint made from pattern `pattern` of its requirement (any pattern for the key
     // ordering), and one taken away.
     ConstraintId add_constraint(const Constraint& c, uint8_t pattern);
+    // A valid constraint's core joins the model: its slot, its variables' lists, the journal.
+    ConstraintId link_constraint(const ConstraintCore& core, uint8_t pattern);
     void remove_constraint(ConstraintId id);
     // The inverse of removing constraint id, which is at[i] in its slot i's variable's list
     // (-1: not there), and its replay: alive again and back where relink[i] says (-1: nothing).
@@ -263,7 +265,11 @@ private:
     void drop_broken_fixed_tuples();
     void drop_dead_template_tuples(ChannelId c);
     void sync_tuples(RequirementId id, std::vector<TupleKey> tuples, bool restrict_to_channel, ChannelId channel);
-    ConstraintId instantiate(const ConstraintPattern& p, const TupleKey& tuple, RequirementId req);
+    // The cores of a requirement's constraints, one per pattern, their variables left out: a
+    // constraint made on a tuple is its pattern's core with the tuple's variables.
+    std::vector<ConstraintCore> pattern_cores(RequirementId req) const;
+    ConstraintId instantiate(const ConstraintCore& pattern_core, const ConstraintPattern& p, const TupleKey& tuple,
+                             RequirementId req);
     void align_pair(const Template& t);
 
     ModelOptions options_;

@@ -84,15 +84,12 @@ public:
     // the newest record when that is a run of the same op and b and position, of this change,
     // that `id` continues. For Reinstate, b is the constraint's own packed positions.
     void record_constraint(Op op, uint32_t id, uint32_t b, int32_t position) {
-        const uint32_t run_b = op == Op::Reinstate ? 0 : b;
-        if (op == Op::Reinstate) positions_.push_back(b);
-        if (records_.size() > sealed_ && extends_run(records_.back(), op, id, run_b, position)) return;
-        try {
-            records_.push_back(Record{.op = op, .a = id, .b = run_b, .position = position, .index = 1});
-        } catch (...) {
-            if (op == Op::Reinstate) positions_.truncate(positions_.size() - 1);
-            throw;
+        if (op == Op::Reinstate) {
+            positions_.push_back(b);
+            b = 0;
         }
+        if (records_.size() > sealed_ && extends_run(records_.back(), op, id, b, position)) return;
+        start_run(op, id, b, position);
     }
     // Where a change begins: what is recorded from now on never joins a run recorded before.
     Mark mark() {
@@ -146,6 +143,14 @@ private:
     // Blocks kept allocated across changes, per array: 1 MB each.
     static constexpr size_t kKeptBlocks = 32;
 
+    [[gnu::noinline]] void start_run(Op op, uint32_t id, uint32_t b, int32_t position) {
+        try {
+            records_.push_back(Record{.op = op, .a = id, .b = b, .position = position, .index = 1});
+        } catch (...) {
+            if (op == Op::Reinstate) positions_.pop_back();
+            throw;
+        }
+    }
     static bool is_run(Op op) { return op == Op::Unlink || op == Op::FreeReused || op == Op::Reinstate; }
     static bool extends_run(Record& r, Op op, uint32_t id, uint32_t b, int32_t position) {
         if (r.op != op || r.b != b || r.position != position) return false;
