@@ -91,6 +91,7 @@ public:
         if (records_.size() > sealed_ && extends_run(records_.back(), op, id, b, position)) return;
         start_run(op, id, b, position);
     }
+    size_t record_count() const { return records_.size(); }
     // Where a change begins: what is recorded from now on never joins a run recorded before.
     Mark mark() {
         sealed_ = records_.size();
