@@ -562,6 +562,7 @@ ConstraintId Model::link_constraint(const ConstraintCore& core, uint8_t pattern)
     for (int i = 0; i < core.arity; ++i)
         if (joins & (1u << i)) var_constraints_[core.vars[i]].push_back(id);
     ++alive_constraints_;
+    // An overflowed journal is not read (Feasibility starts over), only emptied.
     if (!journal_.overflowed) journal_.added.push_back(id);
     note_journal();
     return id;
