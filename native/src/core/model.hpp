@@ -2,6 +2,7 @@
 // value are variables, the constraints over them, and the requirements they came from.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -219,7 +220,13 @@ private:
     // A constraint made from pattern `pattern` of its requirement (any pattern for the key
     // ordering), and one taken away.
     ConstraintId add_constraint(const Constraint& c, uint8_t pattern);
+    // A valid constraint's core joins the model: its slot, its variables' lists, the journal.
+    ConstraintId link_constraint(const ConstraintCore& core, uint8_t pattern);
     void remove_constraint(ConstraintId id);
+    // The inverse of removing constraint id, which is at[i] in its slot i's variable's list
+    // (-1: not there), and its replay: alive again and back where relink[i] says (-1: nothing).
+    void record_removal(ConstraintId id, const std::array<int32_t, 4>& at);
+    void reinstate(ConstraintId id, const std::array<int32_t, 4>& relink);
     Interval ordering_gap() const;
     VarId new_var(VarKind kind, CpId cp, double exact);
     void free_var(VarId v);
@@ -259,7 +266,11 @@ private:
     void drop_broken_fixed_tuples();
     void drop_dead_template_tuples(ChannelId c);
     void sync_tuples(RequirementId id, std::vector<TupleKey> tuples, bool restrict_to_channel, ChannelId channel);
-    ConstraintId instantiate(const ConstraintPattern& p, const TupleKey& tuple, RequirementId req);
+    // The cores of a requirement's constraints, one per pattern, their variables left out: a
+    // constraint made on a tuple is its pattern's core with the tuple's variables.
+    std::vector<ConstraintCore> pattern_cores(RequirementId req) const;
+    ConstraintId instantiate(const ConstraintCore& pattern_core, const ConstraintPattern& p, const TupleKey& tuple,
+                             RequirementId req);
     void align_pair(const Template& t);
 
     ModelOptions options_;
