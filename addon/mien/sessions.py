@@ -108,6 +108,8 @@ def drop_sessions():
     for s in _sessions.values():
         s.forget_pending()
     _sessions.clear()
+    if bpy.app.timers.is_registered(_finish_builds):
+        bpy.app.timers.unregister(_finish_builds)  # nothing left to finish
     _other_digests.clear()
     _read_at_undo.clear()
 

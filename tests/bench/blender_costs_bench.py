@@ -3,15 +3,17 @@
   blender -b --factory-startup --python tests/bench/blender_costs_bench.py -- \
       [--addon DIR] [--takes long,x4] [--repeat 3]
 
-Takes: "long" is the two real captures one after the other (facial_30fps.blend, then
-apfel_30fps.blend one second later: 52 channels, 3804 keys each, 128 s); "x4" is the facial
-take repeated four times (52 x 7652 keys). Both get the requirements of
+Takes: "one" is the facial capture as it is (52 x 1913 keys, 64 s); "long" is the two real
+captures one after the other (facial_30fps.blend, then apfel_30fps.blend one second later: 52
+channels, 3804 keys each, 128 s); "x4" is the facial take repeated four times (52 x 7652
+keys). All get the requirements of
 examples/requirements/livelinkface-take.toml and are repaired first. Measured, as Mien's own
 handler time (the depsgraph, undo and redo handlers and the session use right after, where a
 dropped session is built again):
   enforcement on      the first session (no state on the Key yet), switched off and on again,
                       and on after the file is opened (the sessions dropped, the take's
-                      requirements saved on the Key)
+                      requirements saved on the Key); apart, what each build leaves to
+                      Blender's next idle moment (its timer, run here as Blender would)
   drag                its first mouse move, the median of the further moves, the commit once
                       the transform is confirmed (what the commit timer does)
   delete / insert     ten keys deleted in one update, ten inserted (per key)
@@ -130,7 +132,7 @@ def build_take(kind):
         co = read_co(fc)
         span = co[-2] - co[0] + 1.0
         out = array.array("f", co)
-        parts = [read_co(other[path])] if kind == "long" else [co] * 3
+        parts = [read_co(other[path])] if kind == "long" else [co] * 3 if kind == "x4" else []
         shift = span + (30.0 if kind == "long" else 0.0)
         for c, part in enumerate(parts):
             base = part[0] - (co[0] + (c + 1) * shift)
