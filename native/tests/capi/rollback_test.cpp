@@ -338,7 +338,7 @@ TEST(Rollback, AFailedCallLeavesTheWholeModelAsItWas) {
             std::string what;
             const mien_status status = random_call(s.h, rng, what, extra_sets);
             s.h->model.inject_failure_after(0);
-            const std::string where = fmt::format("seed {} step {}: {} -> {} ({})", seed, step, what, status,
+            const std::string where = fmt::format("seed {} step {}: {} -> {} ({})", seed, step, what, static_cast<int>(status),
                                                   status == MIEN_OK ? "" : mien_last_error());
             const std::string kind = what.substr(0, what.find(' '));
             if (status == MIEN_OK) {
