@@ -171,18 +171,21 @@ void BM_WithdrawPose(benchmark::State& state) {
     state.counters["ops_per_iteration"] = 2;
 }
 
-// The same, one half timed: withdrawing (posed = 0) or posing (posed = 1).
-void BM_WithdrawOrPose(benchmark::State& state) {
-    Take& take = take_with_jaw_set(state);
+// Set `set` withdrawn and posed again each iteration, only one half timed: withdrawing
+// (state.range(1) = 0) or posing (1).
+void time_withdraw_or_pose(benchmark::State& state, mien_model* m, const char* set) {
     const int timed = static_cast<int>(state.range(1));
     for (auto _ : state) {
         for (const int posed : {0, 1}) {
             if (posed != timed) state.PauseTiming();
-            expect_ok(mien_set_posed(take.m, "jaw", posed), &state, posed ? "pose" : "withdraw");
+            expect_ok(mien_set_posed(m, set, posed), &state, posed ? "pose" : "withdraw");
             if (posed != timed) state.ResumeTiming();
         }
     }
 }
+
+// The same, one half timed.
+void BM_WithdrawOrPose(benchmark::State& state) { time_withdraw_or_pose(state, take_with_jaw_set(state).m, "jaw"); }
 
 // The set every key is under (a range on each key, a speed limit between neighbours, on all
 // 52 channels), withdrawn and posed again: what undoing or redoing its withdrawal costs.
@@ -198,14 +201,7 @@ void BM_WithdrawPoseAll(benchmark::State& state) {
 // The same, one half timed.
 void BM_WithdrawOrPoseAll(benchmark::State& state) {
     Take& take = cached_take(static_cast<int>(state.range(0)));
-    const int timed = static_cast<int>(state.range(1));
-    for (auto _ : state) {
-        for (const int posed : {0, 1}) {
-            if (posed != timed) state.PauseTiming();
-            expect_ok(mien_set_posed(take.m, "physical", posed), &state, posed ? "pose" : "withdraw");
-            if (posed != timed) state.ResumeTiming();
-        }
-    }
+    time_withdraw_or_pose(state, take.m, "physical");
     state.counters["constraints"] = 52.0 * (2 * take.n - 1);
 }
 

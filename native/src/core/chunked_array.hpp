@@ -2,8 +2,8 @@
 // per-variable and per-constraint arrays are most of its memory, and a doubling vector holds
 // up to twice what it uses and copies all of it at each growth: on a take of 100,000 keys,
 // a third of the model's heap was spare capacity. Here the spare part is at most one block
-// (or what truncate is told to keep), and elements never move once added. The first block grows like a vector, so a small model
-// stays small.
+// (or what truncate is told to keep), and elements never move once added. The first block
+// grows like a vector, so a small model stays small.
 #pragma once
 
 #include <algorithm>

@@ -21,6 +21,18 @@ constexpr CpId kMaxCps = INT32_MAX;
 // A stand-in for the variable a pattern's slot names, the same for the same slot only.
 VarId stand_in(Slot slot) { return slot.cp * 2u + (slot.kind == VarKind::Time ? 0u : 1u); }
 
+// Slot i's variable is also an earlier slot's: a constraint is in each variable's list once.
+bool earlier_slot_has(const std::array<VarId, 4>& vars, int i) {
+    return std::find(vars.begin(), vars.begin() + i, vars[static_cast<size_t>(i)]) != vars.begin() + i;
+}
+
+// An expression constraint (a Constraint or a ConstraintPattern) has an expression over its slots.
+template <class C>
+void require_expression_over_slots(const C& c) {
+    if (c.kind == ConstraintKind::General && (!c.expr || c.expr->slot_count() > c.arity))
+        fail(MIEN_ERROR_INVALID_ARGUMENT, "an expression constraint needs an expression over its variables");
+}
+
 }  // namespace
 
 Model::Model(ModelOptions options) : options_(options) {
@@ -515,8 +527,7 @@ ConstraintId Model::add_constraint(const Constraint& c, uint8_t pattern) {
     if (std::isnan(c.allowed.lo) || std::isnan(c.allowed.hi) || c.allowed.empty())
         fail(MIEN_ERROR_INVALID_ARGUMENT,
              fmt::format("constraint interval [{}, {}] is empty or not a number", c.allowed.lo, c.allowed.hi));
-    if (c.kind == ConstraintKind::General && (!c.expr || c.expr->slot_count() > c.arity))
-        fail(MIEN_ERROR_INVALID_ARGUMENT, "an expression constraint needs an expression over its variables");
+    require_expression_over_slots(c);
     return link_constraint(
         ConstraintCore::on_grids(
             c, [&](VarId v) { return vars_[v].kind == VarKind::Time; }, [&](VarId v) -> const Grid& { return grid_of(v); }),
@@ -531,9 +542,7 @@ ConstraintId Model::link_constraint(const ConstraintCore& core, uint8_t pattern)
     uint32_t joins = 0, logged = 0;
     for (int i = 0; i < core.arity; ++i) {
         const VarId v = core.vars[i];
-        bool listed = false;
-        for (int j = 0; j < i; ++j) listed = listed || core.vars[j] == v;
-        if (listed) continue;
+        if (earlier_slot_has(core.vars, i)) continue;
         joins |= 1u << i;
         if (logs_var(v)) logged |= 1u << i;
         var_constraints_[v].reserve(var_constraints_[v].size() + 1);
@@ -580,11 +589,8 @@ void Model::remove_constraint(ConstraintId id) {
     // Where it is in each slot's variable's list (a variable in two slots lists it once), and
     // the inverse recorded before the lists change.
     std::array<int32_t, 4> at{-1, -1, -1, -1};
-    for (int i = 0; i < c.arity; ++i) {
-        bool repeated = false;
-        for (int j = 0; j < i; ++j) repeated = repeated || c.vars[j] == c.vars[i];
-        if (!repeated) at[i] = var_constraints_[c.vars[i]].index_of(id);
-    }
+    for (int i = 0; i < c.arity; ++i)
+        if (!earlier_slot_has(c.vars, i)) at[i] = var_constraints_[c.vars[i]].index_of(id);
     free_constraint_ids_.push_back(id);
     if (changing()) {
         try {
@@ -1034,8 +1040,7 @@ std::vector<ConstraintCore> Model::pattern_cores(RequirementId req) const {
     std::vector<ConstraintCore> cores;
     cores.reserve(patterns.size());
     for (const ConstraintPattern& p : patterns) {
-        if (p.kind == ConstraintKind::General && (!p.expr || p.expr->slot_count() > p.arity))
-            fail(MIEN_ERROR_INVALID_ARGUMENT, "an expression constraint needs an expression over its variables");
+        require_expression_over_slots(p);
         // Stand-ins for the variables, equal exactly where the slots are: the core depends on
         // the variables only through their kinds and which of them are one.
         cores.push_back(ConstraintCore::on_grids(

@@ -115,6 +115,12 @@ struct Take {
     void set_posed(Model& into, bool posed) const {
         for (RequirementId r : {range, speed, pair}) into.set_posed(r, posed);
     }
+    // The same on the take, as a change that succeeded (its records dropped).
+    void set_posed_kept(bool posed) {
+        m.begin_change();
+        set_posed(m, posed);
+        m.keep_change();
+    }
 };
 
 TEST(UndoLog, RunsJoinConsecutiveConstraintsUpOrDownAndReplayNewestFirst) {
@@ -156,18 +162,14 @@ TEST(UndoLog, AWithdrawalFailedAtEachStepLeavesTheModelAsItWas) {
     // Ids ascending, as first posed.
     EXPECT_GT(fail_at_every_step(take.m, [&](Model& m) { take.set_posed(m, false); }), 150);
     // Posed again from the free list: ids descending.
-    take.m.begin_change();
-    take.set_posed(take.m, true);
-    take.m.keep_change();
+    take.set_posed_kept(true);
     EXPECT_GT(fail_at_every_step(take.m, [&](Model& m) { take.set_posed(m, false); }), 150);
 }
 
 TEST(UndoLog, APoseFailedAtEachStepLeavesTheModelAsItWas) {
     Take take(30);
     take.pose_all();
-    take.m.begin_change();
-    take.set_posed(take.m, false);
-    take.m.keep_change();
+    take.set_posed_kept(false);
     // In slots freed before the change.
     EXPECT_GT(fail_at_every_step(take.m, [&](Model& m) { take.set_posed(m, true); }), 150);
 }
