@@ -55,9 +55,11 @@ double thread_cpu_ms() {
     return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
 }
 
+// What the heap holds for the models: less the destroyed models' blocks the engine keeps for
+// reuse (mien_memory_kept), which the heap counts as in use.
 size_t heap_in_use() {
     const auto info = mallinfo2();
-    return info.uordblks + info.hblkhd;
+    return info.uordblks + info.hblkhd - static_cast<size_t>(mien_memory_kept());
 }
 
 struct Take {
@@ -107,10 +109,16 @@ Take& cached_take(int n) {
     return *slot;
 }
 
+// Loading the take into a new model: with state.range(1) the blocks the destroyed model left
+// are reused (a take loaded again); without, they are freed first, so each load is a first one.
 void BM_LoadTake(benchmark::State& state) {
     const int n = static_cast<int>(state.range(0));
+    const bool again = state.range(1) != 0;
     double bytes = 0;
     for (auto _ : state) {
+        state.PauseTiming();
+        if (!again) mien_memory_release();
+        state.ResumeTiming();
         const size_t before = heap_in_use();
         auto take = make_take(n, &state);
         bytes = static_cast<double>(heap_in_use() - before);
@@ -260,7 +268,11 @@ void BM_ManyCycles(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_LoadTake)->Arg(1000)->Arg(2000)->Arg(4000)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_LoadTake)
+    ->ArgsProduct({{1000, 2000, 4000}, {0, 1}})
+    ->ArgNames({"n", "again"})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 BENCHMARK(BM_InsertRemove)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LocalAddRemove)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_WithdrawPose)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);

@@ -79,6 +79,14 @@ MIEN_API void mien_model_options_default(mien_model_options *options);
 MIEN_API mien_status mien_model_create(const mien_model_options *options, mien_model **out);
 MIEN_API void mien_model_destroy(mien_model *model);
 
+/* The large blocks of destroyed models' arrays (constraints, variables, control points) are
+ * kept, up to 256 MB in all, for the models created after them: loading a take again then
+ * needs no fresh pages from the system, each a page fault on first touch. mien_memory_kept
+ * gives the bytes kept now, mien_memory_release frees them. Nothing is kept in builds with
+ * AddressSanitizer. */
+MIEN_API int64_t mien_memory_kept(void);
+MIEN_API void mien_memory_release(void);
+
 /* ---- channels and control points ---------------------------------------------------- */
 
 /* A channel is one animated parameter (a shape key), with its value domain and neutral value. */

@@ -1,7 +1,8 @@
-// Library-level entry points: version and the per-thread error message.
+// Library-level entry points: version, the per-thread error message, the memory kept for reuse.
 #include <string>
 
 #include "capi/handle.hpp"
+#include "core/block_pool.hpp"
 
 namespace mien {
 
@@ -21,5 +22,9 @@ MIEN_API uint32_t mien_abi_version(void) { return MIEN_ABI_VERSION; }
 MIEN_API const char* mien_version_string(void) { return MIEN_VERSION; }
 
 MIEN_API const char* mien_last_error(void) { return mien::g_last_error.c_str(); }
+
+MIEN_API int64_t mien_memory_kept(void) { return static_cast<int64_t>(mien::block_pool::kept_bytes()); }
+
+MIEN_API void mien_memory_release(void) { mien::block_pool::release_all(); }
 
 }  // extern "C"

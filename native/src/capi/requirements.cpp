@@ -134,7 +134,7 @@ mien_status mien_requirements_json(const mien_model* model, const char** out) {
                             {"line", r.info.line},
                             {"column", r.info.column},
                             {"description", r.info.description},
-                            {"constraints", model->model.constraints_of_requirement(id).size()}});
+                            {"constraints", model->model.constraint_count_of_requirement(id)}});
             sources.insert(to_string(r.info.source));
         }
         nlohmann::json rules = nlohmann::json::array();

@@ -3,13 +3,16 @@
 // up to twice what it uses and copies all of it at each growth: on a take of 100,000 keys,
 // a third of the model's heap was spare capacity. Here the spare part is at most one block
 // (or what truncate is told to keep), and elements never move once added. The first block
-// grows like a vector, so a small model stays small.
+// grows like a vector, so a small model stays small. The blocks' memory comes from the block
+// pool, which keeps it for the next model when this one is freed.
 #pragma once
 
 #include <algorithm>
 #include <cstddef>
 #include <utility>
 #include <vector>
+
+#include "core/block_pool.hpp"
 
 namespace mien {
 
@@ -63,7 +66,7 @@ public:
 private:
     static size_t blocks_for(size_t n) { return (n + kBlock - 1) >> kShift; }
 
-    std::vector<std::vector<T>> blocks_;
+    std::vector<std::vector<T, PooledAllocator<T>>> blocks_;
     size_t size_ = 0;
 };
 

@@ -779,6 +779,15 @@ std::vector<ConstraintId> Model::constraints_of_requirement(RequirementId id) co
     return out;
 }
 
+size_t Model::constraint_count_of_requirement(RequirementId id) const {
+    size_t n = 0;
+    if (!valid_requirement(id)) return n;
+    for (const TupleTable& table : requirements_[static_cast<size_t>(id)].tuples)
+        for (const auto [key, list] : table)
+            for (ConstraintId k : list) n += cores_[k].alive() ? 1 : 0;
+    return n;
+}
+
 bool Model::template_covers(const Template& t, ChannelId c) const {
     if (t.tuples == TupleKind::Fixed) {
         for (CpId id : t.cps)
@@ -851,11 +860,13 @@ void Model::expand_channel(RequirementId id, ChannelId c) {
     auto in_range = [&](CpId p) { return whole_take || t.time_range.contains(cp_time(p)); };
     switch (t.tuples) {
         case TupleKind::EachCp:
+            tuples.reserve(channels_[c].cps.size());  // room for all: no growth by copying
             for (CpId p : channels_[c].cps)
                 if (in_range(p)) tuples.push_back({p, -1});
             break;
         case TupleKind::Consecutive: {
             const auto& list = channels_[c].cps;
+            tuples.reserve(list.size());
             for (size_t j = 0; j + 1 < list.size(); ++j)
                 if (in_range(list[j]) && in_range(list[j + 1])) tuples.push_back({list[j], list[j + 1]});
             break;
@@ -867,6 +878,7 @@ void Model::expand_channel(RequirementId id, ChannelId c) {
             auto [fb, lb] = cps_in_time_range(b, t.time_range.lo, t.time_range.hi);
             const auto& A = channels_[a].cps;
             const auto& B = channels_[b].cps;
+            tuples.reserve(static_cast<size_t>(std::min(la - fa, lb - fb)));
             if (la - fa == lb - fb) {
                 for (int32_t j = 0; j < la - fa; ++j)
                     tuples.push_back({A[static_cast<size_t>(fa + j)], B[static_cast<size_t>(fb + j)]});

@@ -158,6 +158,9 @@ public:
     std::string requirement_label(RequirementId id) const;  // "name (source, set)"
     // The alive constraints generated from a requirement, in id order.
     std::vector<ConstraintId> constraints_of_requirement(RequirementId id) const;
+    // How many constraints of it are alive: constraints_of_requirement(id).size(), without
+    // collecting and sorting them.
+    size_t constraint_count_of_requirement(RequirementId id) const;
 
     // Whether Paired templates with align=true may insert CPs (off when checking a take).
     void set_auto_align(bool on);

@@ -22,7 +22,12 @@ mien::RequirementId only(const mien::Model& m, const std::string& name) {
     return ids.empty() ? -1 : ids[0];
 }
 
-size_t count(const mien::Model& m, mien::RequirementId id) { return m.constraints_of_requirement(id).size(); }
+// The count the requirements JSON reports, checked against the constraints listed.
+size_t count(const mien::Model& m, mien::RequirementId id) {
+    const size_t n = m.constraints_of_requirement(id).size();
+    EXPECT_EQ(m.constraint_count_of_requirement(id), n);
+    return n;
+}
 
 TEST(RequirementText, ParsesTableOneKinds) {
     struct K {
