@@ -20,6 +20,9 @@ class CpChannels:
     def set_channel(self, i, ids):
         """Channel i holds exactly the CPs `ids` (in time order) from now on."""
         n = len(ids)
+        if isinstance(ids, range) and ids.step == 1:
+            self.set_range(i, ids.start, n)
+            return
         if n and ids[-1] - ids[0] == n - 1 and ids == list(range(ids[0], ids[0] + n)):
             self.set_range(i, ids[0], n)
             return

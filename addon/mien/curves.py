@@ -164,18 +164,23 @@ def read_sel(fc):
     return sel
 
 
+def read_handles(fc):
+    """(handle_left, handle_right) of every key, laid out as co."""
+    kp = fc.keyframe_points
+    hl, hr = floats(2 * len(kp)), floats(2 * len(kp))
+    if len(kp):
+        kp.foreach_get("handle_left", hl)
+        kp.foreach_get("handle_right", hr)
+    return hl, hr
+
+
 def read_fcurve(fc, with_handles=True, with_selection=True):
     """(co, sel, handle_left, handle_right) of every key; the handles None without with_handles,
     sel None without with_selection."""
     co, sel = read_co(fc), read_sel(fc) if with_selection else None
     if not with_handles:
         return co, sel, None, None
-    kp = fc.keyframe_points
-    hl, hr = floats(len(co)), floats(len(co))
-    if len(co):
-        kp.foreach_get("handle_left", hl)
-        kp.foreach_get("handle_right", hr)
-    return co, sel, hl, hr
+    return (co, sel) + read_handles(fc)
 
 
 def read_key(kp, j):

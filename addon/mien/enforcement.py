@@ -158,7 +158,7 @@ def _continue_pending(s):
             if cp not in p.grab_set:
                 return False
             targets[cp] = (co[2 * j], co[2 * j + 1])
-        if ids != shown.ids:
+        if not keydiff.same_ids(ids, shown.ids):
             orders[i] = ids
     if not any_change:
         return False  # something else changed (or a confirm): look at everything

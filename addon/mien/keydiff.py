@@ -23,6 +23,18 @@ def same(a, b):
     return len(a) == len(b) and a.tobytes() == b.tobytes()
 
 
+def same_ids(a, b):
+    """Whether two sequences of CP ids (lists or ranges, which never compare equal to each
+    other with ==) hold the same ids in the same order."""
+    if a is b:
+        return True
+    if type(a) is type(b):
+        return a == b
+    if len(a) != len(b):
+        return False
+    return not a or (a[0] == b[0] and a[-1] == b[-1] and list(a) == list(b))
+
+
 def diff_span(a, b):
     """First and last differing element index (end exclusive) of two equal-length arrays,
     found with C-speed comparisons of their bytes (array == array compares element by element

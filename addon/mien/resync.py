@@ -127,7 +127,7 @@ def _take_back(s, changed):
             co = curves.read_co(ch.fcurve)
         ids, ts, vs = s.model.channel_get_cps(ch.cid)
         if keydiff.same_keys(ts, vs, co):
-            if ch.good is not None and ids == ch.good.ids and keydiff.same(co, ch.good.co):
+            if ch.good is not None and keydiff.same_ids(ids, ch.good.ids) and keydiff.same(co, ch.good.co):
                 continue
             ch.show_good(read_snap(ch.fcurve, ids))
             s.cp_channel.set_channel(i, ids)

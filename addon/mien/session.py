@@ -10,11 +10,13 @@ curves.py; live enforcement (enforcement.py) decides what to write.
 """
 
 import array
+import time
 
 import bpy
 
 from . import compat, curves, engine, enforcement, keydiff, persistence
-from .channel_state import Channel, read_snap
+from .channel_state import Channel, Snap, read_snap
+from .engine_load import EngineLoad
 from .cp_map import CpChannels
 
 # Up to this many keys of a channel are written one by one (cost independent of the take's
@@ -45,6 +47,7 @@ class Session:
         self.version = 0          # bumped whenever the good state changes (for drawing caches)
         self.key_memo = curves.KeyMemo()  # the keys last read, while Blender's memory holds them
         self.unfinished = False   # finish_build() has work left
+        self._memo_left = []      # channels whose curves finish_build() has still to note
         self.build()
 
     # ------------------------------------------------------------------ Blender access
@@ -78,11 +81,13 @@ class Session:
         self.by_cid = {ch.cid: i for i, ch in enumerate(self.channels)}
         self.cp_channel = CpChannels()
 
-    def _take_keys(self, loaded):
+    def _take_keys(self, loaded, firsts=None):
         """The model's CPs of the channels `loaded` ([(index, snap)]) become the snaps' keys, in
-        one engine call (nothing is loaded when it fails); each snap is its channel's good state."""
-        firsts = self.model.channels_set_keys([self.channels[i].cid for i, _ in loaded],
-                                              [snap.co for _, snap in loaded])
+        one engine call (nothing is loaded when it fails); each snap is its channel's good state.
+        `firsts`: what that call returned when it was made already (EngineLoad)."""
+        if firsts is None:
+            firsts = self.model.channels_set_keys([self.channels[i].cid for i, _ in loaded],
+                                                  [snap.co for _, snap in loaded])
         for (i, snap), first in zip(loaded, firsts):
             n = len(snap.co) // 2
             snap.renumber(range(first, first + n))
@@ -115,13 +120,21 @@ class Session:
         try:
             self.model.state_restore(str(text))
         except engine.MienError as e:
-            self.build_error = "; ".join(x for x in (self.build_error, "%s: %s" % (what, e.message)) if x)
+            self._state_restored(what, e)
+            return
+        self._state_restored(what, None)
+
+    def _state_restored(self, what, error):
+        """After mien_state_restore (`error`: what it raised): show the channels it changed."""
+        if error is not None:
+            self.build_error = "; ".join(x for x in (self.build_error, "%s: %s" % (what, error.message)) if x)
             return
         for cid in self.model.changed_channels():  # it moves no key; pairing may add some
             self.sync_from_model(self.by_cid[cid])
 
     def build(self):
-        """Create the model from the Key's curves and restore the saved state."""
+        """Create the model from the Key's curves and restore the saved state. The engine loads
+        the keys and restores the state on a worker thread while this one reads the handles."""
         key = self.key
         if key is None:
             raise RuntimeError("object %r has no shape keys" % self.object_name)
@@ -131,41 +144,59 @@ class Session:
         self.pending = None
         self._new_model()
         self.resolve()
-        loaded = [(i, read_snap(ch.fcurve, (), with_selection=False))
-                  for i, ch in enumerate(self.channels) if ch.fcurve is not None]
-        try:
-            self._take_keys(loaded)
-            errors = []
-        except engine.MienError:
-            errors = self._take_keys_one_by_one(loaded)
-        self.build_error = "; ".join(errors)
+        curved = [i for i, ch in enumerate(self.channels) if ch.fcurve is not None]
+        cos = [curves.read_co(self.channels[i].fcurve) for i in curved]
         text = persistence.saved_state(key)
-        if text:
-            self._restore_state(text, "saved Mien state could not be restored")
+        load = EngineLoad(self.model, [self.channels[i].cid for i in curved], cos, text)
+        load.start()
+        try:
+            handles = [curves.read_handles(self.channels[i].fcurve) for i in curved]
+        finally:
+            load.join()
+        load.raise_unexpected()
+        loaded = [(i, Snap((), co, hl, hr, None)) for i, co, (hl, hr) in zip(curved, cos, handles)]
+        what = "saved Mien state could not be restored"
+        if load.firsts is not None:
+            self._take_keys(loaded, load.firsts)
+            self.build_error = ""
+            if text is not None:
+                self._state_restored(what, load.restore_error)
+        else:
+            self.build_error = "; ".join(self._take_keys_one_by_one(loaded))
+            if text is not None:
+                self._restore_state(text, what)
         self.last_state = self.model.state_json()
         self.version += 1
         self.unfinished = True
+        self._memo_left = curved[::-1]
 
-    def finish_build(self):
-        """What a build leaves for Blender's first idle moment (a timer), so that switching
-        enforcement on does not wait for it: the key memo of every curve (a copy of its key
-        memory, 20 ms at 52 x 7652 keys), which lets the first update find the changed curve
-        without reading every key; and the engine's work buffers, which its first edit on a
-        thread grows to the model's size (15-25 ms there), grown by an edit begun and
-        cancelled. An update before that moment reads the curves itself."""
+    def finish_build(self, budget=0.008):
+        """What a build leaves for Blender's idle moments (a timer), so that switching
+        enforcement on does not wait for it: the key memo of every curve (a read and a copy of
+        its key memory, 50 ms at 52 x 7652 keys), which lets the first update find the changed
+        curve without reading every key; and the engine's work buffers, which its first edit on
+        a thread grows to the model's size (15-25 ms there), grown by an edit begun and
+        cancelled. A slice at a time, so that no idle moment is a pause: curves until `budget`
+        seconds are spent, then the buffers in a call of their own unless the budget is left.
+        Returns whether work is left. An update before the end reads the curves not noted yet."""
         if not self.unfinished or self.pending is not None:
-            return
-        self.unfinished = False
+            return False
         self.resolve()
-        for ch in self.channels:
+        start = time.perf_counter()
+        while self._memo_left:
+            ch = self.channels[self._memo_left.pop()]
             if ch.fcurve is not None:
                 self.key_memo.read_co(ch.fcurve)
+            if time.perf_counter() - start > budget:
+                return True
+        self.unfinished = False
         cp = next((ch.good.ids[0] for ch in self.channels if ch.good is not None and ch.good.n), None)
         try:
             if cp is not None:
                 self.model.drag_begin([cp], *self.policy()).cancel()
         except engine.MienError:
             pass  # no room for that key: the first drag grows the buffers
+        return False
 
     def rollback(self):
         """Roll the model back to the good snapshots and the last saved state (after a change
@@ -214,7 +245,7 @@ class Session:
         (t, v), all others at their good positions; handles move with their keys."""
         ch = self.channels[i]
         touch = set(pos) | ch.diff
-        if (order is ch.shown.ids or order == ch.shown.ids) and len(touch) <= MAX_KEYWISE_WRITE:
+        if keydiff.same_ids(order, ch.shown.ids) and len(touch) <= MAX_KEYWISE_WRITE:
             self._show_keywise(ch, touch, pos)
         else:
             self._show_bulk(ch, order, pos)
@@ -225,6 +256,7 @@ class Session:
         g, shown = ch.good, ch.shown
         where, gi = shown.index, g.index
         kp = ch.fcurve.keyframe_points
+        shown.own_arrays()
         co, hl, hr = shown.co, shown.hl, shown.hr
         shown._digest = None
         for cp in touch:
@@ -244,7 +276,7 @@ class Session:
         """The whole channel in bulk: the good keys laid out in `order`, then `pos` applied."""
         g, shown = ch.good, ch.shown
         co, hl, hr = array.array("f", g.co), array.array("f", g.hl), array.array("f", g.hr)
-        if order is g.ids or order == g.ids:
+        if keydiff.same_ids(order, g.ids):
             order = g.ids
             where = g.index
         else:
@@ -340,7 +372,7 @@ class Session:
             g = ch.good
             unchanged = g is not None and keydiff.same_keys(ts, vs, g.co)
             if unchanged:
-                if ids != g.ids:
+                if not keydiff.same_ids(ids, g.ids):
                     g.renumber(ids)
                     ch.show_good(g)
                     self.cp_channel.set_channel(i, ids)

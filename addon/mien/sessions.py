@@ -87,13 +87,15 @@ def get_session(context=None, create=True, obj=None):
 
 
 def _finish_builds():
-    """Timer: what the builds left for Blender's first idle moment (Session.finish_build)."""
+    """Timer: a slice of what the builds left for Blender's idle moments (Session.finish_build),
+    again at the next one while work is left."""
+    left = False
     for name, s in list(_sessions.items()):
         try:
-            s.finish_build()
+            left = s.finish_build() or left
         except (engine.MienError, ReferenceError, RuntimeError) as e:
             print("Mien: the session of %s could not finish its build: %s" % (name, e))
-    return None  # once
+    return 0.0 if left else None
 
 
 def session_error(obj):

@@ -13,7 +13,8 @@ dropped session is built again):
   enforcement on      the first session (no state on the Key yet), switched off and on again,
                       and on after the file is opened (the sessions dropped, the take's
                       requirements saved on the Key); apart, what each build leaves to
-                      Blender's next idle moment (its timer, run here as Blender would)
+                      Blender's idle moments (its timer, run here as Blender would until it
+                      is done): its time in all and its longest call, the longest pause
   drag                its first mouse move, the median of the further moves, the commit once
                       the transform is confirmed (what the commit timer does)
   delete / insert     ten keys deleted in one update, ten inserted (per key)
@@ -163,10 +164,12 @@ def ms(x):
 def enforcement_on(obj):
     scene = bpy.context.scene
     scene.mien.window = 24
-    c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
+    # the process's CPU clock: a build's engine part runs on a thread of its own (nothing else
+    # runs in a background Blender meanwhile); read outside the wall interval
+    c, t = time.process_time(), time.perf_counter()
     scene.mien.enabled = True
     first = time.perf_counter() - t
-    cpu_times.append(time.thread_time() - c)
+    cpu_times.append(time.process_time() - c)
     idle[:] = [run_idle_timers()]
     s = sessions.get_session()
     s.model.requirements_load_file(args.requirements)
@@ -179,31 +182,38 @@ def enforcement_on(obj):
         if reopened:
             sessions.drop_sessions()  # what opening the file does (handlers.on_load_post)
         prof = _profiler()
-        c, t = time.thread_time(), time.perf_counter()  # the CPU clock outside the wall interval
+        c, t = time.process_time(), time.perf_counter()  # as above
         if prof:
             prof.runcall(setattr, scene.mien, "enabled", True)
         else:
             scene.mien.enabled = True
         times.append(time.perf_counter() - t)
-        cpu_times.append(time.thread_time() - c)
+        cpu_times.append(time.process_time() - c)
         _print_profile(prof, "tottime", 20)
         idle.append(run_idle_timers())
     return times
 
 
-idle = []  # seconds of the timers each switching on leaves for Blender's next idle moment
+idle = []  # (seconds, longest call) of the timer each switching on leaves for Blender's idle moments
 
 
 def run_idle_timers():
-    """Run what a build leaves to the timer that Blender calls at its next idle moment (a
-    script in the background has no event loop to call it), as the first event after the
-    switch would: its time, apart from the switch's."""
-    t = time.perf_counter()
+    """Run what a build leaves to the timer that Blender calls at its idle moments (a script in
+    the background has no event loop to call it), as the events after the switch would, until
+    it says nothing is left: (its time in all, apart from the switch's; its longest call, the
+    longest pause an idle moment makes)."""
+    total = longest = 0.0
     finish = getattr(sessions, "_finish_builds", None)  # None in an add-on that leaves nothing
     if finish is not None and bpy.app.timers.is_registered(finish):
         bpy.app.timers.unregister(finish)
-        finish()
-    return time.perf_counter() - t
+        again = 0.0
+        while again is not None:
+            t = time.perf_counter()
+            again = finish()
+            step = time.perf_counter() - t
+            total += step
+            longest = max(longest, step)
+    return total, longest
 
 
 def _profiler():
@@ -299,8 +309,9 @@ def bench(kind):
     n = len(next(iter(fcurves(obj).values())).keyframe_points)
     first_on, again_on, reopened_on = enforcement_on(obj)
     print("%s: 52 x %d keys; enforcement on %s ms, off and on again %s ms, on after the file "
-          "is opened (its requirements on the Key) %s ms; then at the next idle moment %s ms"
-          % (kind, n, ms(first_on), ms(again_on), ms(reopened_on), " / ".join(ms(x) for x in idle)),
+          "is opened (its requirements on the Key) %s ms; then at idle moments %s ms, the longest "
+          "pause %s ms" % (kind, n, ms(first_on), ms(again_on), ms(reopened_on),
+                           " / ".join(ms(x) for x, _ in idle), " / ".join(ms(x) for _, x in idle)),
           flush=True)
     bpy.ops.ed.undo_push(message="ready")
     first, move, commit = drag(obj, "JawOpen", n // 2)
@@ -329,9 +340,10 @@ def bench(kind):
     print("  undo of withdrawing the set: Mien %s ms (whole undo %s ms); redo: Mien %s ms (whole %s ms)" % (
         "/".join(ms(x) for x in w["undo"]), "/".join(ms(x) for x in w["undo_wall"]),
         "/".join(ms(x) for x in w["redo"]), "/".join(ms(x) for x in w["redo_wall"])), flush=True)
-    print("RESULT %s on %s %s reopened-on %s idle %s first-move %s move %s commit %s delete/key %s insert/key %s "
-          "undo %s redo %s undo-delete %s redo-delete %s undo-withdraw %s redo-withdraw %s" % (
-              kind, ms(first_on), ms(again_on), ms(reopened_on), "/".join(ms(x) for x in idle), ms(first), ms(move), ms(commit), ms(per_del),
+    print("RESULT %s on %s %s reopened-on %s idle %s idle-pause %s first-move %s move %s commit %s delete/key %s "
+          "insert/key %s undo %s redo %s undo-delete %s redo-delete %s undo-withdraw %s redo-withdraw %s" % (
+              kind, ms(first_on), ms(again_on), ms(reopened_on), "/".join(ms(x) for x, _ in idle),
+              "/".join(ms(x) for _, x in idle), ms(first), ms(move), ms(commit), ms(per_del),
               ms(per_ins), ms(statistics.median(u["undo"])), ms(statistics.median(u["redo"])),
               ms(statistics.median(d["undo"])), ms(statistics.median(d["redo"])),
               ms(statistics.median(w["undo"])), ms(statistics.median(w["redo"]))), flush=True)

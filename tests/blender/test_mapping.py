@@ -24,7 +24,7 @@ def test_cps_equal_keys(enable):
     s = enable()
     ch = s.channels[s.by_name["JawOpen"]]
     ids, ts, vs = s.model.channel_get_cps(ch.cid)
-    assert ids == ch.good.ids
+    assert ids == list(ch.good.ids)
     assert [(keydiff.f32(t), keydiff.f32(v)) for t, v in zip(ts, vs)] == keys(obj, "JawOpen")
     assert len(ids) == 4 and len(set(ids)) == 4
 
