@@ -19,7 +19,8 @@ struct Item {
     double b = 0;
 };
 
-// A size no other array in the tests uses, so that only this test's blocks are on its shelf.
+// Each test starts from an empty pool: the tests before it in the same process (one process
+// runs them all on some platforms) leave their models' blocks there.
 constexpr unsigned kShift = 11;
 using Array = ChunkedArray<Item, kShift>;
 constexpr size_t kBlockBytes = (size_t{1} << kShift) * sizeof(Item);
@@ -30,7 +31,9 @@ void fill(Array& a, size_t n) {
 
 TEST(BlockPool, AFreedArraysFullBlocksServeTheNextArray) {
     static_assert(kBlockBytes >= block_pool::kMinPooledBytes);
+    block_pool::release_all();
     const size_t before = block_pool::kept_bytes();
+    ASSERT_EQ(before, 0u);
     std::optional<Array> first(std::in_place);
     fill(*first, 4 * Array::kBlock);
     const Item* second_block = &(*first)[Array::kBlock];
@@ -51,8 +54,10 @@ TEST(BlockPool, AFreedArraysFullBlocksServeTheNextArray) {
 }
 
 TEST(BlockPool, KeepsNoMoreThanItsBound) {
-    constexpr size_t kBytes = size_t{3} << 20;  // a size of its own
+    constexpr size_t kBytes = size_t{3} << 20;
+    block_pool::release_all();
     const size_t before = block_pool::kept_bytes();
+    ASSERT_EQ(before, 0u);
     std::vector<void*> blocks;
     for (size_t kept = 0; kept <= block_pool::kKeptBytes + 4 * kBytes; kept += kBytes) blocks.push_back(block_pool::take(kBytes));
     for (void* b : blocks) block_pool::give(b, kBytes);  // the ones beyond the bound are freed
