@@ -768,13 +768,23 @@ void Model::retract(RequirementId id) {
     r.tuples.clear();
 }
 
+namespace {
+
+// Each alive constraint of a requirement's tuple tables, in table order.
+template <class F>
+void for_each_alive_constraint(const std::vector<TupleTable>& tables, const ChunkedArray<ConstraintCore>& cores, F&& f) {
+    for (const TupleTable& table : tables)
+        for (const auto [key, list] : table)
+            for (ConstraintId k : list)
+                if (cores[k].alive()) f(k);
+}
+
+}  // namespace
+
 std::vector<ConstraintId> Model::constraints_of_requirement(RequirementId id) const {
     std::vector<ConstraintId> out;
     if (!valid_requirement(id)) return out;
-    for (const TupleTable& table : requirements_[static_cast<size_t>(id)].tuples)
-        for (const auto [key, list] : table)
-            for (ConstraintId k : list)
-                if (cores_[k].alive()) out.push_back(k);
+    for_each_alive_constraint(requirements_[static_cast<size_t>(id)].tuples, cores_, [&](ConstraintId k) { out.push_back(k); });
     std::sort(out.begin(), out.end());
     return out;
 }
@@ -782,9 +792,7 @@ std::vector<ConstraintId> Model::constraints_of_requirement(RequirementId id) co
 size_t Model::constraint_count_of_requirement(RequirementId id) const {
     size_t n = 0;
     if (!valid_requirement(id)) return n;
-    for (const TupleTable& table : requirements_[static_cast<size_t>(id)].tuples)
-        for (const auto [key, list] : table)
-            for (ConstraintId k : list) n += cores_[k].alive() ? 1 : 0;
+    for_each_alive_constraint(requirements_[static_cast<size_t>(id)].tuples, cores_, [&](ConstraintId) { ++n; });
     return n;
 }
 
