@@ -1,8 +1,10 @@
 // What the edits around a drag cost on a long take, through the C ABI alone (so the same
 // file builds against any version of the library, for before/after series): loading a take,
-// inserting and removing a key, adding and removing a local constraint, withdrawing and posing
-// a requirement set on one channel and one over every channel, and many such cycles in a row. 52 ARKit channels of N keys
-// each, three frames apart, with a range on every key and a speed limit between neighbours.
+// inserting and removing a key (also next to coupled channels and time windows), adding and
+// removing a local constraint, withdrawing and posing a requirement set on one channel, over a
+// second of one channel and over every channel, and many such cycles in a row. 52 ARKit
+// channels of N keys each, three frames apart, with a range on every key and a speed limit
+// between neighbours.
 #include <benchmark/benchmark.h>
 
 #include <ctime>
@@ -133,9 +135,14 @@ void BM_LoadTake(benchmark::State& state) {
 
 const mien_blocking_policy kLocal{MIEN_BLOCK_LOCAL, 24.0};
 
-// One key inserted between two in the middle of a channel, then removed again.
-void BM_InsertRemove(benchmark::State& state) {
-    Take& take = cached_take(static_cast<int>(state.range(0)));
+// A storyboard requirement on one channel over frames [start, end].
+std::string fmt_window(int w, const char* channel, double start, double end) {
+    return "\n[[requirement]]\nname = \"window " + std::to_string(w) + "\"\nscope = \"channel\"\nchannel = \"" + channel + "\"\n" +
+           "during = [" + std::to_string(start) + ", " + std::to_string(end) + "]\nconstraint = \"v in [0, 0.99]\"\n";
+}
+
+// One key inserted on ch20 between two in the middle, then removed again.
+void time_insert_remove(benchmark::State& state, Take& take) {
     const double frame = 3.0 * (take.n / 2) + 1;
     for (auto _ : state) {
         mien_cp_id id = -1;
@@ -144,6 +151,55 @@ void BM_InsertRemove(benchmark::State& state) {
         expect_ok(mien_cp_remove(take.m, id, &kLocal), &state, "remove");
     }
     state.counters["ops_per_iteration"] = 2;
+}
+
+void BM_InsertRemove(benchmark::State& state) { time_insert_remove(state, cached_take(static_cast<int>(state.range(0)))); }
+
+// Requirements beside the take's general ones that an insertion or a removal has to follow:
+// the two lip corners (ch20, ch21) coupled key by key, in value and in time (as the Live Link
+// Face take's symmetry requirements are), and storyboard requirements over short windows of
+// the take on ch20 (as lip-sync lays them).
+const char* kCoupledSet = R"(set = "coupled"
+source = "repertoire"
+
+[[requirement]]
+name = "corners"
+scope = "coupled"
+channels = ["ch20", "ch21"]
+constraints = ["v0 - v1 in [-0.9, 0.9]", "t0 - t1 in [0, 0]"]
+)";
+
+std::string windows_set(int n) {
+    std::string text = "set = \"windows\"\nsource = \"storyboard\"\n";
+    for (int w = 0; w < 20; ++w) {
+        const double start = 3.0 * n * w / 20;
+        text += fmt_window(w, "ch20", start, start + 30);
+    }
+    return text;
+}
+
+// A storyboard requirement over one second in the middle of ch17.
+std::string jaw_window_set(int n) {
+    return "set = \"jaw window\"\nsource = \"storyboard\"\n" + fmt_window(0, "ch17", 1.5 * n, 1.5 * n + 30);
+}
+
+// Takes with one of those sets loaded (state.range(1): 0 none, 1 coupled, 2 windows, 3 the jaw
+// window), by N.
+Take& take_beside(int n, int beside) {
+    static std::map<std::pair<int, int>, std::unique_ptr<Take>> cache;
+    auto& slot = cache[{n, beside}];
+    if (!slot) {
+        slot = make_take(n, nullptr);
+        if (beside == 1) expect_ok(mien_requirements_load_string(slot->m, kCoupledSet, "coupled.toml"), nullptr, "coupled");
+        if (beside == 2) expect_ok(mien_requirements_load_string(slot->m, windows_set(n).c_str(), "windows.toml"), nullptr, "windows");
+        if (beside == 3) expect_ok(mien_requirements_load_string(slot->m, jaw_window_set(n).c_str(), "window.toml"), nullptr, "window");
+    }
+    return *slot;
+}
+
+// The same, with those beside.
+void BM_InsertRemoveBeside(benchmark::State& state) {
+    time_insert_remove(state, take_beside(static_cast<int>(state.range(0)), static_cast<int>(state.range(1))));
 }
 
 // A local value range on one key, added (the animation is repaired) and removed.
@@ -194,6 +250,12 @@ void time_withdraw_or_pose(benchmark::State& state, mien_model* m, const char* s
 
 // The same, one half timed.
 void BM_WithdrawOrPose(benchmark::State& state) { time_withdraw_or_pose(state, take_with_jaw_set(state).m, "jaw"); }
+
+// A set of one requirement over a second of one channel, withdrawn and posed again, one half
+// timed: what it covers, not the take.
+void BM_WithdrawOrPoseWindow(benchmark::State& state) {
+    time_withdraw_or_pose(state, take_beside(static_cast<int>(state.range(0)), 3).m, "jaw window");
+}
 
 // The set every key is under (a range on each key, a speed limit between neighbours, on all
 // 52 channels), withdrawn and posed again: what undoing or redoing its withdrawal costs.
@@ -274,9 +336,17 @@ BENCHMARK(BM_LoadTake)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 BENCHMARK(BM_InsertRemove)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_InsertRemoveBeside)
+    ->ArgsProduct({{1000, 4000, 16000}, {0, 1, 2}})
+    ->ArgNames({"n", "beside"})
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LocalAddRemove)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_WithdrawPose)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_WithdrawOrPose)
+    ->ArgsProduct({{1000, 4000, 16000}, {0, 1}})
+    ->ArgNames({"n", "posed"})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_WithdrawOrPoseWindow)
     ->ArgsProduct({{1000, 4000, 16000}, {0, 1}})
     ->ArgNames({"n", "posed"})
     ->Unit(benchmark::kMicrosecond);

@@ -87,6 +87,7 @@ void Model::roll_back_change() {
     auto truncate = [](auto& v, size_t n) { v.erase(v.begin() + static_cast<std::ptrdiff_t>(n), v.end()); };
     truncate(channels_, c.channels);
     truncate(ordering_, c.channels);
+    truncate(time_changed_at_, c.channels);  // the others keep their stamps: later than before, which is safe
     cps_.truncate(c.cps);
     vars_.truncate(c.vars);
     var_constraints_.truncate(c.vars);
@@ -127,6 +128,7 @@ ChannelId Model::add_channel(const std::string& name, double vmin, double vmax, 
     ch.base_hi = value_grid_.floor_index(vmax);
     channels_.push_back(std::move(ch));
     ordering_.emplace_back();
+    time_changed_at_.push_back(++stamp_clock_);
     return static_cast<ChannelId>(channels_.size()) - 1;
 }
 
@@ -266,6 +268,10 @@ void Model::assign(VarId v, int64_t index) {
     fail_if_injected();
     if (logs_var(v))
         on_undo(UndoLog::Record{.op = UndoLog::Op::AssignValue, .a = v, .index = vars_[v].value, .exact = vars_[v].exact});
+    if (vars_[v].kind == VarKind::Time && vars_[v].value != index) {
+        const ChannelId c = cps_[static_cast<size_t>(vars_[v].cp)].channel;
+        if (c >= 0) time_changed_at_[static_cast<size_t>(c)] = ++stamp_clock_;
+    }
     vars_[v].value = index;
     vars_[v].exact = grid_of(v).value(index);
 }
@@ -375,18 +381,7 @@ void Model::remove_cp(CpId id) {
     // A key paired by an aligning requirement (symmetry) goes together with its partner, or the
     // alignment would put it right back.
     std::vector<CpId> partners;
-    if (auto_align_ && !expanding_) {
-        for (const RequirementId live : live_requirements_) {
-            const auto i = static_cast<size_t>(live);
-            const Requirement& r = requirements_[i];
-            if (!requirements_.holds(i) || !r.posed || r.tmpl.tuples != TupleKind::Paired || !r.tmpl.align) continue;
-            if (r.tuples.empty()) continue;
-            for (const auto [pair, list] : r.tuples[0]) {
-                if (pair.first == id) partners.push_back(pair.second);
-                if (pair.second == id) partners.push_back(pair.first);
-            }
-        }
-    }
+    if (auto_align_ && !expanding_) partners = aligned_partners(id);
     if (!partners.empty()) {
         std::vector<ChannelId> touched{cps_[static_cast<size_t>(id)].channel};
         expanding_ = true;
@@ -402,14 +397,15 @@ void Model::remove_cp(CpId id) {
             throw;
         }
         expanding_ = false;
-        for (ChannelId c : touched) reexpand_templates_for(c);
+        realign_after_removal(touched);
         return;
     }
     remove_cp_one(id);
 }
 
 void Model::remove_cp_one(CpId id) {
-    const ControlPoint& p = cps_[static_cast<size_t>(id)];
+    // A copy: aligning a pair template below may insert CPs, which can move the CP array.
+    const ControlPoint p = cps_[static_cast<size_t>(id)];
     const ChannelId c = p.channel;
     const int32_t index = index_in_channel(id);
     const auto& list = channels_[c].cps;
@@ -436,31 +432,6 @@ void Model::remove_cp_one(CpId id) {
     }
     if (had_constraints) drop_broken_fixed_tuples();
     mark_changed(c);
-}
-
-void Model::drop_broken_fixed_tuples() {
-    // A fixed tuple (local constraints, an expression's action) is one requirement on those
-    // CPs: once a constraint of it died with a CP, the rest goes too, and its dead ids (which
-    // new constraints reuse) must not stay listed as its own.
-    for (const RequirementId live : live_requirements_) {
-        const Requirement& r = requirements_[static_cast<size_t>(live)];
-        if (r.tmpl.tuples != TupleKind::Fixed || r.tuples.empty()) continue;
-        erase_tuples_unless(live, 0, [&](size_t i) { return tuple_alive(r.tuples[0], i); });
-    }
-}
-
-void Model::drop_dead_template_tuples(ChannelId c) {
-    // The templates' tuples on a channel's dropped CPs: their constraints died, and their ids
-    // are about to be reused by new constraints, which a later expansion would then remove.
-    for (const RequirementId live : live_requirements_) {
-        const auto i = static_cast<size_t>(live);
-        const Template& t = requirements_[i].tmpl;
-        if (!requirements_.holds(i) || t.tuples == TupleKind::Fixed || !template_covers(t, c)) continue;
-        const size_t slot = t.tuples == TupleKind::Paired ? 0 : static_cast<size_t>(c) + 1;
-        if (requirements_[i].tuples.size() <= slot) continue;
-        const TupleTable& table = requirements_[i].tuples[slot];
-        erase_tuples_unless(live, slot, [&](size_t j) { return tuple_alive(table, j); });
-    }
 }
 
 ConstraintId Model::add_ordering_constraint(ChannelId c, int32_t index) {
@@ -794,265 +765,6 @@ size_t Model::constraint_count_of_requirement(RequirementId id) const {
     if (!valid_requirement(id)) return n;
     for_each_alive_constraint(requirements_[static_cast<size_t>(id)].tuples, cores_, [&](ConstraintId) { ++n; });
     return n;
-}
-
-bool Model::template_covers(const Template& t, ChannelId c) const {
-    if (t.tuples == TupleKind::Fixed) {
-        for (CpId id : t.cps)
-            if (valid_cp(id) && cps_[static_cast<size_t>(id)].channel == c) return true;
-        return false;
-    }
-    if (t.channels.empty()) return t.tuples != TupleKind::Paired;
-    return std::find(t.channels.begin(), t.channels.end(), c) != t.channels.end();
-}
-
-void Model::expand(RequirementId id) {
-    const Template& t = requirements_[static_cast<size_t>(id)].tmpl;
-    if (t.tuples == TupleKind::Fixed || t.tuples == TupleKind::Paired) {
-        expand_channel(id, -1);
-        return;
-    }
-    if (t.channels.empty()) {
-        for (ChannelId c = 0; c < channel_count(); ++c) expand_channel(id, c);
-    } else {
-        for (ChannelId c : t.channels) expand_channel(id, c);
-    }
-}
-
-void Model::reexpand_templates_for(ChannelId c) {
-    for (const RequirementId live : live_requirements_) {
-        const auto i = static_cast<size_t>(live);
-        if (!requirements_.holds(i) || !requirements_[i].posed) continue;
-        const Template& t = requirements_[i].tmpl;
-        if (t.tuples == TupleKind::Fixed) continue;  // fixed tuples do not follow insertions
-        if (!template_covers(t, c)) continue;
-        expand_channel(static_cast<RequirementId>(i), t.tuples == TupleKind::Paired ? -1 : c);
-    }
-}
-
-void Model::align_pair(const Template& t) {
-    // Example 2: both channels get a CP at each other's CP times, with the value the channel's
-    // curve has there (linear between neighbours), so pairs by index line up in time.
-    const ChannelId a = t.channels[0], b = t.channels[1];
-    auto times_in = [&](ChannelId c) {
-        std::vector<int64_t> out;
-        auto [f, l] = cps_in_time_range(c, t.time_range.lo, t.time_range.hi);
-        for (int32_t i = f; i < l; ++i) out.push_back(vars_[cp(channels_[c].cps[static_cast<size_t>(i)]).time_var].value);
-        return out;
-    };
-    auto value_at = [&](ChannelId c, double time) {
-        const auto& list = channels_[c].cps;
-        if (list.empty()) return channels_[c].neutral;
-        auto it = std::lower_bound(list.begin(), list.end(), time, [&](CpId x, double tt) { return cp_time(x) < tt; });
-        if (it == list.begin()) return cp_value(*it);
-        if (it == list.end()) return cp_value(list.back());
-        double t1 = cp_time(*it), t0 = cp_time(*(it - 1));
-        double v1 = cp_value(*it), v0 = cp_value(*(it - 1));
-        return t1 == t0 ? v0 : v0 + (v1 - v0) * (time - t0) / (t1 - t0);
-    };
-    std::vector<int64_t> ta = times_in(a), tb = times_in(b);
-    std::vector<int64_t> only_a, only_b;
-    std::set_difference(ta.begin(), ta.end(), tb.begin(), tb.end(), std::back_inserter(only_a));
-    std::set_difference(tb.begin(), tb.end(), ta.begin(), ta.end(), std::back_inserter(only_b));
-    expanding_ = true;
-    for (int64_t time : only_a) insert_cp(b, time_grid_.value(time), value_at(b, time_grid_.value(time)));
-    for (int64_t time : only_b) insert_cp(a, time_grid_.value(time), value_at(a, time_grid_.value(time)));
-    expanding_ = false;
-}
-
-void Model::expand_channel(RequirementId id, ChannelId c) {
-    Requirement& r = requirements_[static_cast<size_t>(id)];
-    const Template& t = r.tmpl;
-    std::vector<TupleKey> tuples;
-    const bool whole_take = t.time_range.lo == -kInf && t.time_range.hi == kInf;
-    auto in_range = [&](CpId p) { return whole_take || t.time_range.contains(cp_time(p)); };
-    switch (t.tuples) {
-        case TupleKind::EachCp:
-            tuples.reserve(channels_[c].cps.size());  // room for all: no growth by copying
-            for (CpId p : channels_[c].cps)
-                if (in_range(p)) tuples.push_back({p, -1});
-            break;
-        case TupleKind::Consecutive: {
-            const auto& list = channels_[c].cps;
-            tuples.reserve(list.size());
-            for (size_t j = 0; j + 1 < list.size(); ++j)
-                if (in_range(list[j]) && in_range(list[j + 1])) tuples.push_back({list[j], list[j + 1]});
-            break;
-        }
-        case TupleKind::Paired: {
-            if (t.align && auto_align_ && !expanding_) align_pair(t);
-            const ChannelId a = t.channels[0], b = t.channels[1];
-            auto [fa, la] = cps_in_time_range(a, t.time_range.lo, t.time_range.hi);
-            auto [fb, lb] = cps_in_time_range(b, t.time_range.lo, t.time_range.hi);
-            const auto& A = channels_[a].cps;
-            const auto& B = channels_[b].cps;
-            tuples.reserve(static_cast<size_t>(std::min(la - fa, lb - fb)));
-            if (la - fa == lb - fb) {
-                for (int32_t j = 0; j < la - fa; ++j)
-                    tuples.push_back({A[static_cast<size_t>(fa + j)], B[static_cast<size_t>(fb + j)]});
-            } else {
-                // Unequal counts (alignment off): pair the CPs that share a time.
-                int32_t i = fa, j = fb;
-                while (i < la && j < lb) {
-                    int64_t ti = vars_[cp(A[static_cast<size_t>(i)]).time_var].value;
-                    int64_t tj = vars_[cp(B[static_cast<size_t>(j)]).time_var].value;
-                    if (ti == tj) tuples.push_back({A[static_cast<size_t>(i++)], B[static_cast<size_t>(j++)]});
-                    else if (ti < tj) ++i;
-                    else ++j;
-                }
-            }
-            break;
-        }
-        case TupleKind::Fixed: {
-            bool all = true;
-            for (CpId p : t.cps) all = all && valid_cp(p);
-            if (all) tuples.push_back({t.cps[0], t.cps.size() > 1 ? t.cps[1] : -1});
-            break;
-        }
-    }
-    sync_tuples(id, std::move(tuples), t.tuples == TupleKind::EachCp || t.tuples == TupleKind::Consecutive, c);
-}
-
-void Model::sync_tuples(RequirementId id, std::vector<TupleKey> tuples, bool restrict_to_channel, ChannelId channel) {
-    const size_t slot = restrict_to_channel ? static_cast<size_t>(channel) + 1 : 0;
-    const TupleTable& table = tuple_table(id, slot);
-    // Remove tuples no longer generated, and any whose constraints died with a CP.
-    if (!table.empty()) {
-        std::vector<TupleKey> wanted = tuples;
-        std::sort(wanted.begin(), wanted.end());
-        erase_tuples_unless(id, slot, [&](size_t i) {
-            return tuple_alive(table, i) && std::binary_search(wanted.begin(), wanted.end(), table.key(i));
-        });
-    }
-    if (table.empty()) {
-        // One inverse for the whole refill: when it runs, the table holds exactly what this adds.
-        if (logs_requirement(id))
-            on_undo([id, slot](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples[slot].clear(); });
-        const auto& patterns = requirements_[static_cast<size_t>(id)].tmpl.patterns;
-        std::vector<ConstraintId> made;
-        made.reserve(tuples.size() * patterns.size());
-        const std::vector<ConstraintCore> cores = tuples.empty() ? std::vector<ConstraintCore>{} : pattern_cores(id);
-        for (const TupleKey& tuple : tuples)
-            for (size_t k = 0; k < patterns.size(); ++k) made.push_back(instantiate(cores[k], patterns[k], tuple, id));
-        requirements_[static_cast<size_t>(id)].tuples[slot].assign(std::move(tuples), std::move(made),
-                                                                    static_cast<uint32_t>(patterns.size()));
-        return;
-    }
-    for (const TupleKey& tuple : tuples)
-        if (!table.contains(tuple)) add_tuple(id, slot, tuple);
-}
-
-TupleTable& Model::tuple_table(RequirementId id, size_t slot) {
-    Requirement& r = requirements_[static_cast<size_t>(id)];
-    if (r.tuples.size() <= slot) {
-        if (logs_requirement(id))
-            on_undo([id, size = r.tuples.size()](Model& m) { m.requirements_[static_cast<size_t>(id)].tuples.resize(size); });
-        r.tuples.resize(slot + 1);
-    }
-    return r.tuples[slot];
-}
-
-bool Model::tuple_alive(const TupleTable& table, size_t index) const {
-    for (ConstraintId k : table.constraints(index))
-        if (!cores_[k].alive()) return false;
-    return true;
-}
-
-void Model::add_tuple(RequirementId id, size_t slot, const TupleKey& tuple) {
-    tuple_table(id, slot);
-    const auto& patterns = requirements_[static_cast<size_t>(id)].tmpl.patterns;
-    std::vector<ConstraintId> made;
-    made.reserve(patterns.size());
-    const std::vector<ConstraintCore> cores = pattern_cores(id);
-    for (size_t k = 0; k < patterns.size(); ++k) made.push_back(instantiate(cores[k], patterns[k], tuple, id));
-    TupleTable& table = requirements_[static_cast<size_t>(id)].tuples[slot];
-    if (logs_requirement(id))
-        on_undo([id, slot, tuple](Model& m) {
-            TupleTable& t = m.requirements_[static_cast<size_t>(id)].tuples[slot];
-            t.erase(t.find(tuple));
-        });
-    table.insert(tuple, made);
-}
-
-void Model::remove_tuple(RequirementId id, size_t slot, const TupleKey& tuple) {
-    Requirement& r = requirements_[static_cast<size_t>(id)];
-    if (r.tuples.size() <= slot) return;
-    const size_t i = r.tuples[slot].find(tuple);
-    if (i == TupleTable::npos) return;
-    for (ConstraintId k : r.tuples[slot].constraints(i)) remove_constraint(k);
-    erase_tuple(id, slot, i);
-}
-
-void Model::erase_tuple(RequirementId id, size_t slot, size_t index) {
-    TupleTable& table = requirements_[static_cast<size_t>(id)].tuples[slot];
-    if (logs_requirement(id)) {
-        const auto ids = table.constraints(index);
-        on_undo([id, slot, key = table.key(index), list = std::vector<ConstraintId>(ids.begin(), ids.end())](Model& m) {
-            m.requirements_[static_cast<size_t>(id)].tuples[slot].insert(key, list);
-        });
-    }
-    table.erase(index);
-}
-
-template <class Keep>
-void Model::erase_tuples_unless(RequirementId id, size_t slot, Keep&& keep) {
-    TupleTable& table = requirements_[static_cast<size_t>(id)].tuples[slot];
-    std::vector<bool> kept(table.size());
-    bool any = false;
-    for (size_t i = 0; i < table.size(); ++i) {
-        kept[i] = keep(i);
-        if (kept[i]) continue;
-        any = true;
-        for (ConstraintId k : table.constraints(i)) remove_constraint(k);
-    }
-    if (!any) return;
-    // The table before, whole: this pass costs as much as the copy.
-    if (logs_requirement(id))
-        on_undo([id, slot, old = std::make_shared<TupleTable>(table)](Model& m) {
-            m.requirements_[static_cast<size_t>(id)].tuples[slot] = std::move(*old);
-        });
-    table.erase_unless([&](size_t i) { return kept[i]; });
-}
-
-bool Model::expands_locally(const Template& t) const {
-    return (t.tuples == TupleKind::EachCp || t.tuples == TupleKind::Consecutive) && t.time_range.lo == -kInf &&
-           t.time_range.hi == kInf;
-}
-
-void Model::reexpand_next_to(ChannelId c, CpId inserted, CpId removed, int32_t index) {
-    // The neighbours of the key that came or went, in the channel as it is now.
-    const auto& list = channels_[c].cps;
-    const int32_t after_index = inserted >= 0 ? index + 1 : index;
-    const CpId before = index > 0 ? list[static_cast<size_t>(index - 1)] : -1;
-    const CpId after = after_index < static_cast<int32_t>(list.size()) ? list[static_cast<size_t>(after_index)] : -1;
-    const CpId key = inserted >= 0 ? inserted : removed;
-    for (const RequirementId live : live_requirements_) {
-        const auto i = static_cast<size_t>(live);
-        if (!requirements_.holds(i) || !requirements_[i].posed) continue;
-        const Template& t = requirements_[i].tmpl;
-        if (t.tuples == TupleKind::Fixed || !template_covers(t, c)) continue;
-        const auto id = static_cast<RequirementId>(i);
-        if (!expands_locally(t)) {
-            expand_channel(id, t.tuples == TupleKind::Paired ? -1 : c);
-            continue;
-        }
-        const size_t slot = static_cast<size_t>(c) + 1;
-        if (t.tuples == TupleKind::EachCp) {
-            if (inserted >= 0) add_tuple(id, slot, {key, -1});
-            else remove_tuple(id, slot, {key, -1});
-            continue;
-        }
-        // Consecutive: P-Q becomes P-R and R-Q, or back.
-        if (inserted >= 0) {
-            if (before >= 0 && after >= 0) remove_tuple(id, slot, {before, after});
-            if (before >= 0) add_tuple(id, slot, {before, key});
-            if (after >= 0) add_tuple(id, slot, {key, after});
-        } else {
-            if (before >= 0) remove_tuple(id, slot, {before, key});
-            if (after >= 0) remove_tuple(id, slot, {key, after});
-            if (before >= 0 && after >= 0) add_tuple(id, slot, {before, after});
-        }
-    }
 }
 
 std::vector<ConstraintCore> Model::pattern_cores(RequirementId req) const {

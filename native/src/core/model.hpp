@@ -165,6 +165,10 @@ public:
     // Whether Paired templates with align=true may insert CPs (off when checking a take).
     void set_auto_align(bool on);
     bool auto_align() const { return auto_align_; }
+    // Whether a pair template's table follows a key that comes or goes by that key's pair
+    // alone, where it can (the default). Off, every such key expands the template afresh:
+    // the reference that tests hold the one-key path against.
+    void set_pairs_followed(bool on) { pairs_followed_ = on; }
 
     // Channels whose CPs changed since the last clear (for the add-on to re-read).
     const std::vector<ChannelId>& changed_channels() const { return changed_channels_; }
@@ -241,6 +245,30 @@ private:
     void erase_ordering(ChannelId c, int32_t position);
     void note_journal();  // empties an overgrown journal
     void fail_if_injected();
+    void remove_cp_one(CpId id);
+    ConstraintId add_ordering_constraint(ChannelId c, int32_t index);  // between index-1 and index
+    void add_ordering(ChannelId c, int32_t index);  // the same, inserted in the channel's ordering list
+    void rebuild_ordering(ChannelId c);
+    void retract(RequirementId id);
+    // The cores of a requirement's constraints, one per pattern, their variables left out: a
+    // constraint made on a tuple is its pattern's core with the tuple's variables.
+    std::vector<ConstraintCore> pattern_cores(RequirementId req) const;
+    ConstraintId instantiate(const ConstraintCore& pattern_core, const ConstraintPattern& p, const TupleKey& tuple,
+                             RequirementId req);
+
+    // ---- templates made into constraints, kept as keys come and go (template_expansion.cpp) ----
+    void expand(RequirementId id);  // (re)expand a posed requirement everywhere
+    void expand_channel(RequirementId id, ChannelId c);
+    void reexpand_templates_for(ChannelId c);
+    bool template_covers(const Template& t, ChannelId c) const;
+    void drop_broken_fixed_tuples();
+    void drop_dead_template_tuples(ChannelId c);
+    void sync_tuples(RequirementId id, std::vector<TupleKey> tuples, bool restrict_to_channel, ChannelId channel);
+    void align_pair(const Template& t);
+    // The keys an aligning pair template removes together with `id` (its partners).
+    std::vector<CpId> aligned_partners(CpId id) const;
+    // After a key and its partners were removed from the `touched` channels.
+    void realign_after_removal(const std::vector<ChannelId>& touched);
     // A requirement's table `slot` (made if missing), and a tuple of it gaining or losing its
     // constraints.
     TupleTable& tuple_table(RequirementId id, size_t slot);
@@ -253,28 +281,29 @@ private:
     bool tuple_alive(const TupleTable& table, size_t index) const;
     // Templates after one CP was inserted at `index` of channel c, or removed from there
     // (the other id is -1): only the tuples next to it change, for templates whose tuples are
-    // single CPs or neighbours over the whole take; the others are expanded again on the
-    // channel.
+    // single CPs or neighbours over the whole take and for pair templates where
+    // reexpand_pair_next_to can tell; the others are expanded again.
     void reexpand_next_to(ChannelId c, CpId inserted, CpId removed, int32_t index);
+    // Its part for the templates of single CPs and neighbours: `key` came or went between
+    // `before` and `after` (-1: none).
+    void reexpand_singles_next_to(ChannelId c, CpId key, bool inserted, CpId before, CpId after);
     bool expands_locally(const Template& t) const;
-    void remove_cp_one(CpId id);
-    ConstraintId add_ordering_constraint(ChannelId c, int32_t index);  // between index-1 and index
-    void add_ordering(ChannelId c, int32_t index);  // the same, inserted in the channel's ordering list
-    void rebuild_ordering(ChannelId c);
-    void expand(RequirementId id);                 // (re)expand a posed requirement everywhere
-    void expand_channel(RequirementId id, ChannelId c);
-    void retract(RequirementId id);
-    void reexpand_templates_for(ChannelId c);
-    bool template_covers(const Template& t, ChannelId c) const;
-    void drop_broken_fixed_tuples();
-    void drop_dead_template_tuples(ChannelId c);
-    void sync_tuples(RequirementId id, std::vector<TupleKey> tuples, bool restrict_to_channel, ChannelId channel);
-    // The cores of a requirement's constraints, one per pattern, their variables left out: a
-    // constraint made on a tuple is its pattern's core with the tuple's variables.
-    std::vector<ConstraintCore> pattern_cores(RequirementId req) const;
-    ConstraintId instantiate(const ConstraintCore& pattern_core, const ConstraintPattern& p, const TupleKey& tuple,
-                             RequirementId req);
-    void align_pair(const Template& t);
+    // A pair template's table after `key` came to channel c or left it, changed by that key's
+    // pair alone where the table is known to be what a fresh expansion gives and every pair
+    // in it shares its time (pair_table_fresh): then pairing by time and pairing by index
+    // agree. False where only a fresh expansion can tell.
+    bool reexpand_pair_next_to(RequirementId id, ChannelId c, CpId key, bool inserted);
+    bool pair_table_fresh(const Requirement& r) const;
+    // Fresh, and every key in its range is in a pair.
+    bool pair_table_whole(const Requirement& r) const;
+    // After a fresh expansion of a pair template: whether its table can be followed one key
+    // at a time from now on.
+    void note_pair_expansion(RequirementId id);
+    // The CP of channel c at time grid index `time`, or -1.
+    CpId cp_at_time(ChannelId c, int64_t time) const;
+    // The channel's curve at `time` (linear between its CPs), for a partner key that
+    // alignment inserts.
+    double value_at(ChannelId c, double time) const;
 
     ModelOptions options_;
     Grid time_grid_, value_grid_;
@@ -295,9 +324,15 @@ private:
     SlotTable<Requirement> requirements_;  // a removed one's slot holds nothing
     std::vector<RequirementId> live_requirements_;  // the alive ones, ascending
     bool auto_align_ = true;
+    bool pairs_followed_ = true;
     bool expanding_ = false;
     std::vector<ChannelId> changed_channels_;
     std::vector<VarId> free_var_ids_;  // variables of removed CPs, for new CPs to reuse
+    // Stamps for TupleTable::expanded_at: the clock counts up and is never taken back, and a
+    // channel's stamp is the clock when a time of one of its CPs last changed (a table stamped
+    // after that has not seen its times move).
+    uint64_t stamp_clock_ = 0;
+    std::vector<uint64_t> time_changed_at_;  // per channel
     mutable Journal journal_;
     UndoLog undo_;
     std::vector<Checkpoint> checkpoints_;

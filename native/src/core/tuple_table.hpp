@@ -120,9 +120,17 @@ public:
     void clear() {
         keys_.clear();
         ids_.clear();
+        expanded_at_ = 0;
     }
 
+    // The model's stamp (Model::stamp_clock_) when the table was last known to hold exactly
+    // what expanding its template afresh gives, kept by the model for the tables it can follow
+    // one key at a time; 0: not known. Part of the table, so that restoring a table restores it.
+    uint64_t expanded_at() const { return expanded_at_; }
+    void set_expanded_at(uint64_t stamp) { expanded_at_ = stamp; }
+
 private:
+    uint64_t expanded_at_ = 0;
     uint32_t stride_ = 1;
     std::vector<TupleKey> keys_;    // ascending
     std::vector<ConstraintId> ids_;  // stride_ per key, in key order

@@ -93,6 +93,9 @@ std::string dump(mien_model* h) {
                 tuples.push_back(fmt::format("  {}: {},{} -> {}", slot, tuple.first, tuple.second, fmt::join(ids, ",")));
         std::sort(tuples.begin(), tuples.end());
         for (const auto& t : tuples) o += t + "\n";
+        // Which tables the model may follow one key at a time: a rollback gives that back too.
+        for (size_t slot = 0; slot < req.tuples.size(); ++slot)
+            o += fmt::format("  {} expanded at {}\n", slot, req.tuples[slot].expanded_at());
     }
     o += fmt::format("changed {}\n", fmt::join(m.changed_channels(), ","));
     o += fmt::format("live requirements {}\n", fmt::join(m.live_requirements(), ","));

@@ -20,13 +20,19 @@ inline ConstraintPattern pattern(ConstraintKind kind, std::vector<Slot> slots, I
 inline Slot T(uint8_t cp) { return {cp, VarKind::Time}; }
 inline Slot V(uint8_t cp) { return {cp, VarKind::Value}; }
 
-// A requirement over explicit CPs (local scope), one constraint.
-inline RequirementId fixed(Model& m, const std::string& name, std::vector<CpId> cps, ConstraintKind kind,
-                           std::vector<Slot> slots, Interval allowed) {
+// A test requirement's name, set and scope.
+inline RequirementInfo test_info(const std::string& name, Scope scope) {
     RequirementInfo info;
     info.name = name;
     info.set = "test";
-    info.scope = Scope::Local;
+    info.scope = scope;
+    return info;
+}
+
+// A requirement over explicit CPs (local scope), one constraint.
+inline RequirementId fixed(Model& m, const std::string& name, std::vector<CpId> cps, ConstraintKind kind,
+                           std::vector<Slot> slots, Interval allowed) {
+    const RequirementInfo info = test_info(name, Scope::Local);
     Template t;
     t.tuples = TupleKind::Fixed;
     t.cps = std::move(cps);
@@ -36,14 +42,26 @@ inline RequirementId fixed(Model& m, const std::string& name, std::vector<CpId> 
 
 inline RequirementId each_channel(Model& m, const std::string& name, TupleKind tuples, std::vector<ChannelId> channels,
                                   ConstraintKind kind, std::vector<Slot> slots, Interval allowed) {
-    RequirementInfo info;
-    info.name = name;
-    info.set = "test";
-    info.scope = channels.empty() ? Scope::General : Scope::Channel;
+    const RequirementInfo info = test_info(name, channels.empty() ? Scope::General : Scope::Channel);
     Template t;
     t.tuples = tuples;
     t.channels = std::move(channels);
     t.patterns.push_back(pattern(kind, std::move(slots), allowed));
+    return m.add_requirement(info, t);
+}
+
+// A coupled requirement pairing the CPs of channels a and b (paper Example 2), one constraint
+// per pattern and pair; `align` inserts partners so that both have a CP at each other's times.
+inline RequirementId coupled(Model& m, const std::string& name, ChannelId a, ChannelId b,
+                             std::vector<ConstraintPattern> patterns, bool align = false,
+                             Interval range = Interval::all()) {
+    const RequirementInfo info = test_info(name, Scope::Coupled);
+    Template t;
+    t.tuples = TupleKind::Paired;
+    t.channels = {a, b};
+    t.time_range = range;
+    t.align = align;
+    t.patterns = std::move(patterns);
     return m.add_requirement(info, t);
 }
 

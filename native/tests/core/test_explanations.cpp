@@ -78,15 +78,7 @@ TEST(Explanations, AnExhaustedSearchIsReportedAsSuchNotAsAConflict) {
         m.set_cps(b, times, vb);
         testing::each_channel(m, "smile speed", TupleKind::Consecutive, {a, b}, ConstraintKind::Quotient,
                               {V(1), V(0), testing::T(1), testing::T(0)}, {-0.03, 0.03});
-        RequirementInfo info;
-        info.name = "half smile";
-        info.set = "test";
-        info.scope = Scope::Coupled;
-        Template paired;
-        paired.tuples = TupleKind::Paired;
-        paired.channels = {a, b};
-        paired.patterns.push_back(testing::pattern(ConstraintKind::Ratio, {V(1), V(0)}, {0.5, 0.5}));
-        m.add_requirement(info, paired);
+        testing::coupled(m, "half smile", a, b, {testing::pattern(ConstraintKind::Ratio, {V(1), V(0)}, {0.5, 0.5})});
         return cps[4];
     };
     const double t[] = {25}, v[] = {0.05};

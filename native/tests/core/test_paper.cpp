@@ -213,16 +213,10 @@ TEST(PaperExample2, SymmetryAddsCpsAndPairs) {
     ChannelId b = m.add_channel("browOuterUpRight", 0, 1, 0);
     m.set_cps(a, std::vector<double>{10, 20, 30}, std::vector<double>{0, 0.5, 0});
     m.set_cps(b, std::vector<double>{10, 30}, std::vector<double>{0, 0});
-    RequirementInfo info;
-    info.name = "brows symmetric";
-    info.scope = Scope::Coupled;
-    Template t;
-    t.tuples = TupleKind::Paired;
-    t.channels = {a, b};
-    t.align = true;
-    t.patterns.push_back(pattern(ConstraintKind::Difference, {T(0), T(1)}, {0, 0}));
-    t.patterns.push_back(pattern(ConstraintKind::Difference, {V(0), V(1)}, {0, 0}));
-    RequirementId id = m.add_requirement(info, t);
+    RequirementId id = coupled(m, "brows symmetric", a, b,
+                               {pattern(ConstraintKind::Difference, {T(0), T(1)}, {0, 0}),
+                                pattern(ConstraintKind::Difference, {V(0), V(1)}, {0, 0})},
+                               true);
     // The right brow gained a CP at frame 20 (value interpolated: 0), so both have 3.
     ASSERT_EQ(m.channel(b).cps.size(), 3u);
     EXPECT_DOUBLE_EQ(m.cp_time(m.channel(b).cps[1]), 20);
