@@ -137,6 +137,8 @@ _SIGNATURES = {
     "mien_abi_version": (c_uint32, []),
     "mien_version_string": (c_char_p, []),
     "mien_last_error": (c_char_p, []),
+    "mien_memory_kept": (c_int64, []),
+    "mien_memory_release": (None, []),
     "mien_model_options_default": (None, [POINTER(ModelOptions)]),
     "mien_model_create": (c_int32, [POINTER(ModelOptions), POINTER(_P)]),
     "mien_model_destroy": (None, [_P]),
@@ -309,6 +311,17 @@ def version_string():
 
 def abi_version():
     return int(lib().mien_abi_version())
+
+
+def kept_memory():
+    """Bytes of freed models' large blocks the library keeps for the next model (a model built
+    again then needs no fresh pages from the system)."""
+    return int(lib().mien_memory_kept())
+
+
+def release_kept_memory():
+    """Give those blocks back to the system: for when no model is to be built soon."""
+    lib().mien_memory_release()
 
 
 def _c_array(values, typecode, ctype):

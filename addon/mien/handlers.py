@@ -128,6 +128,8 @@ def on_load_post(*_args):
         engine.load()
     if not engine.available():
         print("Mien: " + engine.load_error())
+    elif not any(scene.mien.enabled for scene in bpy.data.scenes):
+        engine.release_kept_memory()  # no session is to be built in this file: its blocks are not needed
 
 
 @persistent
@@ -161,3 +163,5 @@ def unregister():
     if bpy.app.timers.is_registered(_poll_pending):
         bpy.app.timers.unregister(_poll_pending)
     drop_sessions()
+    if engine.available():
+        engine.release_kept_memory()  # the dropped sessions' models: nothing will reuse their blocks

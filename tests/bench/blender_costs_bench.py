@@ -5,7 +5,9 @@
 
 Takes: "one" is the facial capture as it is (52 x 1913 keys, 64 s); "long" is the two real
 captures one after the other (facial_30fps.blend, then apfel_30fps.blend one second later: 52
-channels, 3804 keys each, 128 s); "x4" is the facial take repeated four times (52 x 7652
+channels, 3804 keys each, 129 s); "4029" is "long" with the facial capture's first 225 keys
+after it, one second later again (52 x 4029 keys, the key count of a 134 s take at 30 Hz,
+137 s here for the tracking gaps); "x4" is the facial take repeated four times (52 x 7652
 keys). All get the requirements of
 examples/requirements/livelinkface-take.toml and are repaired first. Measured, as Mien's own
 handler time (the depsgraph, undo and redo handlers and the session use right after, where a
@@ -125,25 +127,27 @@ def build_take(kind):
     sessions.drop_sessions()
     obj = bpy.data.objects["LLF_Face"]
     bpy.context.view_layer.objects.active = obj
-    if kind == "long":
+    joined = kind in ("long", "4029")
+    if joined:
         with bpy.data.libraries.load(os.path.join(args.data, "apfel_30fps.blend")) as (src, dst):
             dst.objects = ["LLF_Face"]
         other = fcurves(dst.objects[0])
     for path, fc in fcurves(obj).items():
         co = read_co(fc)
-        span = co[-2] - co[0] + 1.0
         out = array.array("f", co)
-        parts = [read_co(other[path])] if kind == "long" else [co] * 3 if kind == "x4" else []
-        shift = span + (30.0 if kind == "long" else 0.0)
-        for c, part in enumerate(parts):
-            base = part[0] - (co[0] + (c + 1) * shift)
+        parts = [read_co(other[path])] if joined else [co] * 3 if kind == "x4" else []
+        if kind == "4029":
+            parts.append(co[:2 * (4029 - len(co) // 2 - len(parts[0]) // 2)])
+        gap = 31.0 if joined else 1.0  # from the last key: a second after its next frame, or that frame
+        for part in parts:
+            base = part[0] - (out[-2] + gap)
             out.extend(x - base if i % 2 == 0 else x for i, x in enumerate(part))
         kbs = obj.data.shape_keys.key_blocks
         kb = kbs[path.split('"')[1]]
         for i in range(1, len(out), 2):  # the captures' few values above 1.0 into the slider range
             out[i] = min(max(out[i], kb.slider_min), kb.slider_max)
         set_keys(fc, out)
-    if kind == "long":
+    if joined:
         bpy.data.objects.remove(dst.objects[0])
     deselect_all(obj)
     return obj

@@ -8,7 +8,7 @@ import bpy
 import pytest
 
 from conftest import FACE_SET, JAW_STEP, REQ_KEY_GAP, deselect_all, fcurve, keys, load_requirements, make_face, move_key, select, update
-from mien import curves, engine, persistence, sessions
+from mien import curves, engine, handlers, persistence, sessions
 
 SMILES_PAIRED = FACE_SET + '''[[requirement]]
 name = "smile symmetry"
@@ -214,3 +214,28 @@ def test_a_saved_state_that_cannot_be_restored_is_named_and_the_keys_load(enable
     s = enable()
     assert s.build_error.startswith("saved Mien state could not be restored: ")
     assert len(model_keys(s, "JawOpen")) == 20 and len(model_keys(s, "SmileLeft")) == 3
+
+
+def test_freed_models_blocks_are_kept_for_a_file_that_enforces_and_released_otherwise(enable, tmp_path):
+    def long_face():
+        make_face({"JawOpen": [(f, 0.2 + 0.1 * (f % 4 == 1)) for f in range(1, 12001, 2)]})
+    long_face()
+    enable()  # 6000 keys: the model's arrays have blocks large enough for the library to keep
+    path = str(tmp_path / "enforced.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)  # the session is dropped; this file enforces
+    assert bpy.context.scene.mien.enabled and sessions.all_sessions() == []
+    kept = engine.kept_memory()
+    assert kept > 0, "the dropped model's blocks are kept for the session this file will build"
+    s = enable()
+    assert engine.kept_memory() < kept, "the new session's model is built in the kept blocks"
+    assert len(s.channels[s.by_name["JawOpen"]].good.ids) == 6000
+    bpy.ops.wm.read_homefile(use_empty=True)  # a file with nothing enforced
+    assert engine.kept_memory() == 0
+    long_face()
+    enable()
+    handlers.unregister()  # the add-on switched off
+    try:
+        assert sessions.all_sessions() == [] and engine.kept_memory() == 0
+    finally:
+        handlers.register()
