@@ -242,14 +242,25 @@ bool Model::valid_cp(CpId id) const {
     return id >= 0 && static_cast<size_t>(id) < cps_.size() && cps_[static_cast<size_t>(id)].channel >= 0;
 }
 
+int32_t Model::index_at_or_after(ChannelId c, int64_t time) const {
+    const auto& list = channels_[c].cps;
+    const auto it = std::lower_bound(list.begin(), list.end(), time,
+                                     [&](CpId a, int64_t t) { return vars_[cp(a).time_var].value < t; });
+    return static_cast<int32_t>(it - list.begin());
+}
+
+CpId Model::cp_at_time(ChannelId c, int64_t time) const {
+    const auto& list = channels_[c].cps;
+    const auto i = static_cast<size_t>(index_at_or_after(c, time));
+    return i < list.size() && vars_[cp(list[i]).time_var].value == time ? list[i] : -1;
+}
+
 int32_t Model::index_in_channel(CpId id) const {
     const ControlPoint& p = cp(id);
     const auto& list = channels_[p.channel].cps;
-    const int64_t t = vars_[p.time_var].value;
-    auto it = std::lower_bound(list.begin(), list.end(), t,
-                               [&](CpId a, int64_t time) { return vars_[cp(a).time_var].value < time; });
-    while (it != list.end() && *it != id) ++it;  // equal grid times cannot happen; defensive
-    return it == list.end() ? -1 : static_cast<int32_t>(it - list.begin());
+    auto i = static_cast<size_t>(index_at_or_after(p.channel, vars_[p.time_var].value));
+    while (i < list.size() && list[i] != id) ++i;  // equal grid times cannot happen; defensive
+    return i == list.size() ? -1 : static_cast<int32_t>(i);
 }
 
 std::pair<int32_t, int32_t> Model::cps_in_time_range(ChannelId c, double t0, double t1) const {
@@ -350,12 +361,10 @@ CpId Model::insert_cp(ChannelId c, double time, double value) {
         fail(MIEN_ERROR_INVALID_ARGUMENT, fmt::format("channel '{}': frame {} is outside the time domain", ch.name, time));
     const int64_t t = time_grid_.nearest_index(time);
     auto& list = channels_[c].cps;
-    auto it = std::lower_bound(list.begin(), list.end(), t,
-                               [&](CpId a, int64_t tt) { return vars_[cp(a).time_var].value < tt; });
-    if (it != list.end() && vars_[cp(*it).time_var].value == t)
+    if (cp_at_time(c, t) >= 0)
         fail(MIEN_ERROR_INVALID_ARGUMENT,
              fmt::format("channel '{}' already has a key at frame {}", ch.name, time_grid_.value(t)));
-    const int32_t index = static_cast<int32_t>(it - list.begin());
+    const int32_t index = index_at_or_after(c, t);
     CpId id = static_cast<CpId>(cps_.size());
     if (id >= kMaxCps) fail(MIEN_ERROR_INVALID_ARGUMENT, "the model has given out every key id");
     cps_.push_back(ControlPoint{c, 0, 0});

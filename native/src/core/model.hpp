@@ -238,6 +238,10 @@ private:
     VarId new_var(VarKind kind, CpId cp, double exact);
     void free_var(VarId v);
     void detach_cp(CpId id);  // the CP leaves its channel (its id stays taken)
+    // The index in channel c of its first CP at time grid index `time` or later, and the CP at
+    // that time (-1: none).
+    int32_t index_at_or_after(ChannelId c, int64_t time) const;
+    CpId cp_at_time(ChannelId c, int64_t time) const;
     void insert_in_channel(ChannelId c, int32_t index, CpId id);
     void erase_from_channel(ChannelId c, int32_t index);
     void replace_channel_list(ChannelId c, std::vector<CpId> list);
@@ -299,8 +303,6 @@ private:
     // After a fresh expansion of a pair template: whether its table can be followed one key
     // at a time from now on.
     void note_pair_expansion(RequirementId id);
-    // The CP of channel c at time grid index `time`, or -1.
-    CpId cp_at_time(ChannelId c, int64_t time) const;
     // The channel's curve at `time` (linear between its CPs), for a partner key that
     // alignment inserts.
     double value_at(ChannelId c, double time) const;

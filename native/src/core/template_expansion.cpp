@@ -81,13 +81,6 @@ double Model::value_at(ChannelId c, double time) const {
     return t1 == t0 ? v0 : v0 + (v1 - v0) * (time - t0) / (t1 - t0);
 }
 
-CpId Model::cp_at_time(ChannelId c, int64_t time) const {
-    const auto& list = channels_[c].cps;
-    auto it = std::lower_bound(list.begin(), list.end(), time,
-                               [&](CpId a, int64_t tt) { return vars_[cp(a).time_var].value < tt; });
-    return it != list.end() && vars_[cp(*it).time_var].value == time ? *it : -1;
-}
-
 bool Model::pair_table_whole(const Requirement& r) const {
     if (!pair_table_fresh(r)) return false;
     const Template& t = r.tmpl;
