@@ -8,6 +8,8 @@ dict (``m[cp]``, ``m.get(cp)``, ``cp in m``, ``m.items()``); writes give a chann
 at once (``set_channel``)."""
 
 import bisect
+import collections
+import itertools
 
 
 class CpChannels:
@@ -49,10 +51,8 @@ class CpChannels:
             k = bisect.bisect_left(self._starts, held[1])
             del self._starts[k]
             del self._ranges[k]
-        else:
-            for cp in held[1]:
-                if self._single.get(cp) == i:
-                    del self._single[cp]
+        else:  # a CP is on one channel only: its entry is this channel's (popped at C speed)
+            collections.deque(map(self._single.pop, held[1], itertools.repeat(None)), maxlen=0)
 
     def get(self, cp, default=None):
         i = self._single.get(cp)

@@ -230,13 +230,11 @@ def write_keys(fc, co, hl, hr, sel=None):
         kp.foreach_set("select_control_point", sel)
 
 
-def remove_keys(fc, keep):
-    """Remove the keys whose time is not in the set `keep`."""
+def remove_key_slots(fc, slots):
+    """Remove the keys at array indices `slots` (no FCurve.update())."""
     kp = fc.keyframe_points
-    co = read_co(fc)
-    for j in range(len(co) // 2 - 1, -1, -1):
-        if co[2 * j] not in keep:
-            kp.remove(kp[j], fast=True)
+    for j in sorted(slots, reverse=True):
+        kp.remove(kp[j], fast=True)
 
 
 def insert_key(fc, t, v, free_handles=False):

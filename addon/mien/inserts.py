@@ -16,7 +16,7 @@ def _plan(s, chans, cur):
         c = cur.get(i)
         gco = g.co if g is not None else curves.floats(0)
         cco = c[0] if c is not None else curves.floats(0)
-        ins, rem, _common = keydiff.time_diff(gco, cco)
+        ins, rem, _revalued = keydiff.time_diff(gco, cco)
         plan.append((i, [(cco[2 * j], cco[2 * j + 1]) for j in ins],
                      [g.ids[j] for j in rem] if g is not None else []))
     return plan

@@ -121,52 +121,110 @@ def match_move(ref_ids, ref_co, cur_co, cur_sel):
 def index_moves(exp_co, cur_co):
     """Indices whose key differs, for equal-length channels edited in place (scripts, typed
     values): Blender does not re-sort those arrays until FCurve.update()."""
-    f, l = key_span(exp_co, cur_co)
-    return [i for i in range(f, l)
+    return [i for i in differing_items(exp_co, cur_co, 2)
             if exp_co[2 * i] != cur_co[2 * i] or exp_co[2 * i + 1] != cur_co[2 * i + 1]]
+
+
+def differing_items(a, b, width=1):
+    """Indices of the items (`width` elements each) whose bytes differ in two arrays of equal
+    length; runs of equal items are passed over by byte compares, so the Python work is for
+    the items that differ."""
+    if len(a) != len(b):
+        raise ValueError("arrays differ in length")
+    ba, bb = a.tobytes(), b.tobytes()
+    w = width * a.itemsize
+    n = len(a) // width
+    out = []
+    i = 0
+    while i < n:
+        i += _equal_items(ba, bb, i, i, n - i, w)
+        if i < n:
+            out.append(i)
+            i += 1
+    return out
+
+
+def _equal_items(ba, bb, i, j, n, w):
+    """How many items of w bytes, from item i of ba and item j of bb on, are equal (at most n):
+    compares of byte slices that double in length until one differs, then halve, so that the
+    cost grows with the run found rather than with the arrays."""
+    lo, step = 0, 1
+    while lo < n:
+        hi = min(n, lo + step)
+        if ba[(i + lo) * w:(i + hi) * w] == bb[(j + lo) * w:(j + hi) * w]:
+            lo, step = hi, 2 * step
+            continue
+        while hi - lo > 1:  # items before lo are equal; one in [lo, hi) differs
+            mid = (lo + hi) // 2
+            if ba[(i + lo) * w:(i + mid) * w] == bb[(j + lo) * w:(j + mid) * w]:
+                lo = mid
+            else:
+                hi = mid
+        return lo
+    return n
 
 
 def time_diff(exp_co, cur_co):
     """Keys inserted and removed, by time: (inserted current indices, removed expected indices,
-    pairs (expected index, current index) of keys present in both). The keys equal at both ends
-    are matched at C speed; only those between are compared by time."""
-    head, tail = common_ends(exp_co, cur_co)
+    pairs (expected index, current index) of keys at the same time whose values differ). Both
+    are walked in time order, runs of equal keys passed over by byte compares, so the cost
+    grows with the keys that differ; keys not in increasing time are matched by their times
+    (the first key at a time counts, as FCurve.update() would keep it)."""
+    found = _time_merge(exp_co, cur_co)
+    return found if found is not None else _time_diff_unsorted(exp_co, cur_co)
+
+
+def _time_merge(exp_co, cur_co):
+    """time_diff of keys in increasing time, or None where a key examined is not later than
+    the one before it. Every neighbouring pair is examined or lies inside a run equal to the
+    expected keys, which are in time order, so None is returned whenever the order is broken."""
+    ba, bb = exp_co.tobytes(), cur_co.tobytes()
+    w = 2 * exp_co.itemsize
     ne, nc = len(exp_co) // 2, len(cur_co) // 2
+    inserted, removed, moved = [], [], []
+    i = j = 0
+    while True:
+        if j and j < nc and not cur_co[2 * j - 2] < cur_co[2 * j]:
+            return None
+        if i >= ne or j >= nc:
+            break
+        run = _equal_items(ba, bb, i, j, min(ne - i, nc - j), w)
+        if run:
+            i += run
+            j += run
+            continue
+        te, tc = exp_co[2 * i], cur_co[2 * j]
+        if te == tc:
+            if exp_co[2 * i + 1] != cur_co[2 * j + 1]:
+                moved.append((i, j))
+            i += 1
+            j += 1
+        elif te < tc:
+            removed.append(i)
+            i += 1
+        else:
+            inserted.append(j)
+            j += 1
+    for k in range(j + 1, nc):
+        if not cur_co[2 * k - 2] < cur_co[2 * k]:
+            return None
+    removed.extend(range(i, ne))
+    inserted.extend(range(j, nc))
+    return inserted, removed, moved
+
+
+def _time_diff_unsorted(exp_co, cur_co):
+    """time_diff by dictionaries of the keys' times (any order)."""
     et = {}
-    for i in range(head, ne - tail):
+    for i in range(len(exp_co) // 2):
         et.setdefault(exp_co[2 * i], i)
     ct = {}
-    for i in range(head, nc - tail):
+    for i in range(len(cur_co) // 2):
         ct.setdefault(cur_co[2 * i], i)
     inserted = [i for t, i in sorted(ct.items()) if t not in et]
     removed = [i for t, i in sorted(et.items()) if t not in ct]
-    common = ([(i, i) for i in range(head)] + [(et[t], ct[t]) for t in sorted(et) if t in ct]
-              + [(ne - tail + k, nc - tail + k) for k in range(tail)])
-    return inserted, removed, common
-
-
-def common_ends(a, b):
-    """(keys equal at the start, keys equal at the end) of two key arrays of any lengths, found
-    by C-speed comparisons of their bytes; the two never overlap."""
-    ba, bb = a.tobytes(), b.tobytes()
-    w = 2 * a.itemsize
-    n = min(len(a), len(b)) // 2
-    head = _longest(n, lambda k: ba[:k * w] == bb[:k * w])
-    tail = _longest(n - head, lambda k: ba[len(ba) - k * w:] == bb[len(bb) - k * w:])
-    return head, tail
-
-
-def _longest(n, holds):
-    """The largest k <= n for which holds(k), given that holds(0) and holds(k) implies holds(j)
-    for every j < k (bisection)."""
-    lo, hi = 0, n + 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if holds(mid):
-            lo = mid
-        else:
-            hi = mid
-    return lo
+    moved = [(et[t], ct[t]) for t in sorted(et) if t in ct and exp_co[2 * et[t] + 1] != cur_co[2 * ct[t] + 1]]
+    return inserted, removed, moved
 
 
 def is_sorted_times(co):

@@ -68,9 +68,8 @@ def _difference(g, co):
     if len(co) == len(g.co):
         moved = {g.ids[j]: (co[2 * j], co[2 * j + 1]) for j in keydiff.index_moves(g.co, co)}
         return [], [], moved
-    ins, rem, common = keydiff.time_diff(g.co, co)
-    moved = {g.ids[a]: (co[2 * b], co[2 * b + 1]) for a, b in common
-             if g.co[2 * a + 1] != co[2 * b + 1]}
+    ins, rem, revalued = keydiff.time_diff(g.co, co)
+    moved = {g.ids[a]: (co[2 * b], co[2 * b + 1]) for a, b in revalued}
     return [g.ids[j] for j in rem], [(co[2 * j], co[2 * j + 1]) for j in ins], moved
 
 

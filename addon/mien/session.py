@@ -324,7 +324,8 @@ class Session:
     def sync_from_model(self, i):
         """Make channel i in Blender equal the model's CPs (after inserts, removes, repairs):
         keys the model lacks are removed, keys it adds are inserted (Blender gives them their
-        handles), and every key is put at its exact place with its handles moved along."""
+        handles), and every key is put at its exact place with its handles moved along. Only
+        the keys that differ are touched; the others are compared at C speed."""
         ch = self.channels[i]
         ids, ts, vs = self.model.channel_get_cps(ch.cid)
         if not ids and ch.fcurve is None:
@@ -332,37 +333,56 @@ class Session:
             self.cp_channel.drop_channel(i)
             return
         fc = self._ensure_fcurve(i)
+        want = curves.floats(2 * len(ids))  # as Blender will hold them
+        want[0::2], want[1::2] = array.array("f", ts), array.array("f", vs)
+        co = curves.read_co(fc)
         old = ch.good
-        # the times the kept CPs have in Blender now (a moved CP is not a removed key)
-        known = old.index if old is not None else {}
-        old_times = old.co[0::2] if old is not None else ()
-        kept_times = {old_times[known[cp]] for cp in ids if cp in known}
-        ts32, vs32 = array.array("f", ts), array.array("f", vs)  # as Blender will hold them
-        curves.remove_keys(fc, set(ts32) | kept_times)
-        have = set(curves.read_co(fc)[0::2])
-        for cp, t, v, t32 in zip(ids, ts, vs, ts32):
-            if t32 not in have and not (cp in known and old_times[known[cp]] in have):
-                curves.insert_key(fc, t, v)
-        fc.update()
-        if len(fc.keyframe_points) != len(ids):
+        if old is not None and keydiff.same(co, want) and keydiff.same(co, old.co) \
+                and keydiff.same_ids(ids, old.ids):
+            ch.show_good(old)  # nothing of this channel changed (a partner of a changed channel)
+            return
+        blender_only, model_only, _revalued = keydiff.time_diff(want, co)
+        if blender_only or model_only:
+            self._match_keys(fc, old, co, ids, ts, vs, blender_only, model_only)
+        co, _sel, hl, hr = curves.read_fcurve(fc, with_selection=False)
+        if len(co) != len(want):
             curves.resize(fc, len(ids))  # slot by slot, as a last resort
-        co, _sel, hl, hr = curves.read_fcurve(fc)
-        want = array.array("f", co)
-        want[0::2], want[1::2] = ts32, vs32
-        first, last = keydiff.key_span(co, want)  # only the slots between differ
-        for j in range(first, last):  # slot j holds CP ids[j]
+            co, _sel, hl, hr = curves.read_fcurve(fc, with_selection=False)
+        slots = keydiff.differing_items(co, want, 2)  # slot j holds CP ids[j]
+        for j in slots:
             t, v = want[2 * j], want[2 * j + 1]
             dt, dv = t - co[2 * j], v - co[2 * j + 1]
-            if dt or dv:
-                co[2 * j], co[2 * j + 1] = t, v
-                hl[2 * j] += dt
-                hl[2 * j + 1] += dv
-                hr[2 * j] += dt
-                hr[2 * j + 1] += dv
-        curves.write_keys(fc, co, hl, hr)
-        fc.update()
+            co[2 * j], co[2 * j + 1] = t, v
+            hl[2 * j] += dt
+            hl[2 * j + 1] += dv
+            hr[2 * j] += dt
+            hr[2 * j + 1] += dv
         self.cp_channel.set_channel(i, ids)
+        if not slots:
+            ch.show_good(Snap(ids, co, hl, hr, curves.read_sel(fc)))
+            return
+        curves.write_keys(fc, co, hl, hr)
+        fc.update()  # automatic handles follow their keys
         ch.show_good(read_snap(fc, ids))
+
+    @staticmethod
+    def _match_keys(fc, old, co, ids, ts, vs, blender_only, model_only):
+        """Remove the keys (slots of co) whose time the model lacks and insert the CPs (indices
+        of ids) Blender lacks, but a CP the model moved in time keeps its key: the key at its
+        old time stays (with its handles) and is moved by the slot pass after."""
+        where = old.index if old is not None else {}
+        old_times = set()
+        for j in model_only:
+            k = where.get(ids[j])
+            if k is not None:
+                old_times.add(old.co[2 * k])
+        curves.remove_key_slots(fc, [j for j in blender_only if co[2 * j] not in old_times])
+        moved_from = old_times.intersection(co[2 * j] for j in blender_only)
+        for j in model_only:
+            k = where.get(ids[j])
+            if k is None or old.co[2 * k] not in moved_from:
+                curves.insert_key(fc, ts[j], vs[j])
+        fc.update()
 
     def sync_all_from_model(self):
         """After the model changed as a whole (requirements loaded, an expression inserted, a
@@ -391,11 +411,10 @@ class Session:
             ch.show_good(None)
             return
         fc = self._ensure_fcurve(i)
-        curves.remove_keys(fc, set(g.co[0::2]))  # the inserted keys
-        have = set(curves.read_co(fc)[0::2])
-        for j in range(g.n):  # the deleted ones
-            if g.co[2 * j] not in have:
-                curves.insert_key(fc, g.co[2 * j], g.co[2 * j + 1], free_handles=True)
+        inserted, deleted, _revalued = keydiff.time_diff(g.co, curves.read_co(fc))
+        curves.remove_key_slots(fc, inserted)
+        for j in deleted:
+            curves.insert_key(fc, g.co[2 * j], g.co[2 * j + 1], free_handles=True)
         curves.write_keys(fc, g.co, g.hl, g.hr, g.sel)  # sorted by time, as g is
         ch.show_good(g)
 

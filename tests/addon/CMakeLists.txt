@@ -5,6 +5,7 @@
 #   addon.version         bl_info, blender_manifest.toml and the project's version agree
 #   addon.layout          the paths docs/design.md names exist; modules and functions stay small
 #   addon.cp_map          the CP-to-channel map of a session (ranges and single ids)
+#   addon.keydiff         what an edit did, from two key arrays, against key-by-key comparison
 include(${PROJECT_SOURCE_DIR}/cmake/SystemPytest.cmake)
 
 mien_system_pytest(addon.native_library ${CMAKE_CURRENT_SOURCE_DIR}/test_native_library.py
@@ -17,4 +18,6 @@ mien_system_pytest(addon.version ${CMAKE_CURRENT_SOURCE_DIR}/test_version.py
 mien_system_pytest(addon.layout ${CMAKE_CURRENT_SOURCE_DIR}/test_layout.py
   LABEL addon ENVIRONMENT MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR})
 mien_system_pytest(addon.cp_map ${CMAKE_CURRENT_SOURCE_DIR}/test_cp_map.py
+  LABEL addon ENVIRONMENT MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR})
+mien_system_pytest(addon.keydiff ${CMAKE_CURRENT_SOURCE_DIR}/test_keydiff.py
   LABEL addon ENVIRONMENT MIEN_SOURCE_DIR=${PROJECT_SOURCE_DIR})

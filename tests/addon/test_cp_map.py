@@ -1,14 +1,9 @@
 """The CP-to-channel map of a session (addon/mien/cp_map.py, no bpy): a channel loaded whole is
 one range of ids, a channel edited key by key is held id by id, and both read as a dict."""
-import importlib.util
-import os
 
-SOURCE = os.environ.get("MIEN_SOURCE_DIR") or os.path.dirname(os.path.dirname(
-    os.path.dirname(os.path.abspath(__file__))))
-_spec = importlib.util.spec_from_file_location(
-    "cp_map", os.path.join(SOURCE, "addon", "mien", "cp_map.py"))
-cp_map = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(cp_map)
+import addon_module
+
+cp_map = addon_module.load("cp_map")
 
 
 def as_dict(m):

@@ -19,7 +19,8 @@ dropped session is built again):
                       is done): its time in all and its longest call, the longest pause
   drag                its first mouse move, the median of the further moves, the commit once
                       the transform is confirmed (what the commit timer does)
-  delete / insert     ten keys deleted in one update, ten inserted (per key)
+  delete / insert     ten keys deleted in one update, ten inserted (per key); then one key
+                      deleted in an update of its own, and one inserted
   undo / redo         Ctrl+Z and Ctrl+Shift+Z of that drag, of that delete and of withdrawing
                       the requirement set (bpy.ops.ed.undo with the steps pushed as Blender's
                       UI pushes them); Blender's own part is the operator's time minus Mien's
@@ -276,7 +277,7 @@ def delete_keys(obj, channel, frames):
     mien_time[0] = 0.0
     prof = _profiler()
     prof.runcall(update) if prof else update()
-    _print_profile(prof, "tottime", 15)
+    _print_profile(prof, "cumulative", 25)
     return mien_time[0] / len(frames)
 
 
@@ -333,6 +334,10 @@ def bench(kind):
     per_ins = insert_keys(obj, "MouthSmileLeft", frames)
     bpy.ops.ed.undo_push(message="Insert Keyframes")
     print("  delete 10 keys: %s ms per key; insert 10: %s ms per key" % (ms(per_del), ms(per_ins)))
+    one = [float(int(n // 3 + 12))]  # between two of those ten
+    del_one = delete_keys(obj, "MouthSmileLeft", one)
+    ins_one = insert_keys(obj, "MouthSmileLeft", one)
+    print("  delete one key: %s ms; insert one: %s ms" % (ms(del_one), ms(ins_one)))
     print("  undo of the delete: Mien %s ms (whole undo %s ms); redo: Mien %s ms (whole %s ms)" % (
         "/".join(ms(x) for x in d["undo"]), "/".join(ms(x) for x in d["undo_wall"]),
         "/".join(ms(x) for x in d["redo"]), "/".join(ms(x) for x in d["redo_wall"])), flush=True)
@@ -345,10 +350,10 @@ def bench(kind):
         "/".join(ms(x) for x in w["undo"]), "/".join(ms(x) for x in w["undo_wall"]),
         "/".join(ms(x) for x in w["redo"]), "/".join(ms(x) for x in w["redo_wall"])), flush=True)
     print("RESULT %s on %s %s reopened-on %s idle %s idle-pause %s first-move %s move %s commit %s delete/key %s "
-          "insert/key %s undo %s redo %s undo-delete %s redo-delete %s undo-withdraw %s redo-withdraw %s" % (
+          "insert/key %s delete-one %s insert-one %s undo %s redo %s undo-delete %s redo-delete %s undo-withdraw %s redo-withdraw %s" % (
               kind, ms(first_on), ms(again_on), ms(reopened_on), "/".join(ms(x) for x, _ in idle),
               "/".join(ms(x) for _, x in idle), ms(first), ms(move), ms(commit), ms(per_del),
-              ms(per_ins), ms(statistics.median(u["undo"])), ms(statistics.median(u["redo"])),
+              ms(per_ins), ms(del_one), ms(ins_one), ms(statistics.median(u["undo"])), ms(statistics.median(u["redo"])),
               ms(statistics.median(d["undo"])), ms(statistics.median(d["redo"])),
               ms(statistics.median(w["undo"])), ms(statistics.median(w["redo"]))), flush=True)
 

@@ -6,7 +6,7 @@ import pytest
 
 from conftest import (REQ_JAW_STEP as REQ_STEP, REQ_KEY_GAP as REQ_GAP, deselect_all, fcurve, handles,
                       keys, load_requirements, make_face, move_key, select, session, update, violations)
-from mien import sessions
+from mien import engine, sessions
 
 
 
@@ -149,6 +149,33 @@ def test_keyframe_insert_accepted(enable):
     ch = s.channels[s.by_name["JawOpen"]]
     assert s.model.channel_cp_count(ch.cid) == 5
     assert ch.good.n == 5
+
+
+def test_repair_moves_keys_in_time_as_the_same_keys(enable):
+    obj = jaw(((1, 0.0), (10, 0.2), (12, 0.3), (20, 0.0), (60, 0.0)))
+    s = enable()
+    kp = fcurve(obj, "JawOpen").keyframe_points
+    for j in (1, 2):
+        kp[j].interpolation = 'CONSTANT'  # what only these keys themselves carry
+    for k in kp:
+        k.handle_left_type = k.handle_right_type = 'FREE'  # handles Blender leaves where put
+    load_requirements(s, REQ_GAP)  # frames 10 and 12 are too close: Repair moves one in time
+    assert violations(s)
+    hl0, _hr0 = handles(obj, "JawOpen")
+    t0 = [t for t, _v in keys(obj, "JawOpen")]
+    s.apply_edit(s.model.solve(engine.CHOICE_BEST, 0))
+    assert violations(s) == []
+    k = keys(obj, "JawOpen")
+    ch = s.channels[s.by_name["JawOpen"]]
+    ids, ts, vs = s.model.channel_get_cps(ch.cid)
+    assert [(pytest.approx(t), pytest.approx(v, abs=1e-4)) for t, v in zip(ts, vs)] == k
+    assert len(k) == 5 and [t for t, _v in k] != t0
+    kp = fcurve(obj, "JawOpen").keyframe_points
+    assert [kp[j].interpolation for j in range(5)].count('CONSTANT') == 2  # moved, not made anew
+    hl1, _hr1 = handles(obj, "JawOpen")
+    for j in range(5):  # each key's handles moved with it
+        assert hl1[2 * j] == pytest.approx(hl0[2 * j] + k[j][0] - t0[j], abs=1e-4)
+    assert ch.good.n == 5 and list(ch.good.ids) == ids
 
 
 def test_keyframe_insert_conflict_removes_key(enable):

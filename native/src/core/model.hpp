@@ -300,6 +300,8 @@ private:
     bool pair_table_fresh(const Requirement& r) const;
     // Fresh, and every key in its range is in a pair.
     bool pair_table_whole(const Requirement& r) const;
+    // How many CPs of channel c lie in the template's time range.
+    size_t keys_in_range(ChannelId c, const Template& t) const;
     // After a fresh expansion of a pair template: whether its table can be followed one key
     // at a time from now on.
     void note_pair_expansion(RequirementId id);

@@ -83,10 +83,13 @@ double Model::value_at(ChannelId c, double time) const {
 
 bool Model::pair_table_whole(const Requirement& r) const {
     if (!pair_table_fresh(r)) return false;
-    const Template& t = r.tmpl;
-    const auto [fa, la] = cps_in_time_range(t.channels[0], t.time_range.lo, t.time_range.hi);
-    const auto [fb, lb] = cps_in_time_range(t.channels[1], t.time_range.lo, t.time_range.hi);
-    return la - fa == lb - fb && r.tuples[0].size() == static_cast<size_t>(la - fa);
+    const size_t keys = keys_in_range(r.tmpl.channels[0], r.tmpl);
+    return keys == keys_in_range(r.tmpl.channels[1], r.tmpl) && r.tuples[0].size() == keys;
+}
+
+size_t Model::keys_in_range(ChannelId c, const Template& t) const {
+    const auto [first, last] = cps_in_time_range(c, t.time_range.lo, t.time_range.hi);
+    return static_cast<size_t>(last - first);
 }
 
 bool Model::pair_table_fresh(const Requirement& r) const {
@@ -123,11 +126,7 @@ bool Model::reexpand_pair_next_to(RequirementId id, ChannelId c, CpId key, bool 
     const int64_t time = vars_[cp(key).time_var].value;
     CpId partner = cp_at_time(other, time);
     if (partner >= 0 && !t.time_range.contains(cp_time(partner))) partner = -1;
-    auto keys_in_range = [&](ChannelId ch) {
-        const auto [first, last] = cps_in_time_range(ch, t.time_range.lo, t.time_range.hi);
-        return static_cast<size_t>(last - first);
-    };
-    const size_t here = keys_in_range(c), there = keys_in_range(other);
+    const size_t here = keys_in_range(c, t), there = keys_in_range(other, t);
     const TupleKey pair = c == t.channels[0] ? TupleKey{key, partner} : TupleKey{partner, key};
     if (inserted && partner < 0 && aligning) {
         // Alignment gives the key a partner, whose own insertion pairs the two; only when no
