@@ -10,10 +10,13 @@ endif()
 
 set(MIEN_NATIVE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/..)
 # The checker (src/check, capi/check.cpp) is not part of this target: the fuzz driver makes
-# models without check state (see make_check_state in fuzz_requirements.cpp).
+# models without check state (see make_check_state in fuzz_requirements.cpp). Lip-sync is, for
+# the C ABI it serves, with the checker's UTF-8 test that its text reader uses.
 file(GLOB MIEN_FUZZ_ENGINE_SOURCES CONFIGURE_DEPENDS
   ${MIEN_NATIVE_DIR}/src/core/*.cpp
   ${MIEN_NATIVE_DIR}/src/requirements/*.cpp
+  ${MIEN_NATIVE_DIR}/src/lipsync/*.cpp
+  ${MIEN_NATIVE_DIR}/src/check/utf8.cpp
   ${MIEN_NATIVE_DIR}/src/capi/*.cpp)
 list(FILTER MIEN_FUZZ_ENGINE_SOURCES EXCLUDE REGEX "/capi/check\\.cpp$")
 
