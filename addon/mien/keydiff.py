@@ -166,10 +166,11 @@ def _equal_items(ba, bb, i, j, n, w):
 
 def time_diff(exp_co, cur_co):
     """Keys inserted and removed, by time: (inserted current indices, removed expected indices,
-    pairs (expected index, current index) of keys at the same time whose values differ). Both
-    are walked in time order, runs of equal keys passed over by byte compares, so the cost
-    grows with the keys that differ; keys not in increasing time are matched by their times
-    (the first key at a time counts, as FCurve.update() would keep it)."""
+    pairs (expected index, current index) of keys at the same time whose values differ).
+    exp_co is in increasing time (a good state, the model's CPs). Both are walked in time
+    order, runs of equal keys passed over by byte compares, so the cost grows with the keys
+    that differ; current keys not in increasing time are matched by their times (the first
+    key at a time counts)."""
     found = _time_merge(exp_co, cur_co)
     return found if found is not None else _time_diff_unsorted(exp_co, cur_co)
 
