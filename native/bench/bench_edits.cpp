@@ -190,9 +190,8 @@ Take& take_beside(int n, int beside) {
     auto& slot = cache[{n, beside}];
     if (!slot) {
         slot = make_take(n, nullptr);
-        if (beside == 1) expect_ok(mien_requirements_load_string(slot->m, kCoupledSet, "coupled.toml"), nullptr, "coupled");
-        if (beside == 2) expect_ok(mien_requirements_load_string(slot->m, windows_set(n).c_str(), "windows.toml"), nullptr, "windows");
-        if (beside == 3) expect_ok(mien_requirements_load_string(slot->m, jaw_window_set(n).c_str(), "window.toml"), nullptr, "window");
+        const std::string set = beside == 1 ? kCoupledSet : beside == 2 ? windows_set(n) : beside == 3 ? jaw_window_set(n) : "";
+        if (!set.empty()) expect_ok(mien_requirements_load_string(slot->m, set.c_str(), "beside.toml"), nullptr, "set beside");
     }
     return *slot;
 }

@@ -393,19 +393,14 @@ void Model::remove_cp(CpId id) {
     if (auto_align_ && !expanding_) partners = aligned_partners(id);
     if (!partners.empty()) {
         std::vector<ChannelId> touched{cps_[static_cast<size_t>(id)].channel};
-        expanding_ = true;
-        try {
+        while_expanding([&] {
             remove_cp_one(id);
             for (CpId q : partners)
                 if (valid_cp(q)) {
                     touched.push_back(cps_[static_cast<size_t>(q)].channel);
                     remove_cp_one(q);
                 }
-        } catch (...) {
-            expanding_ = false;
-            throw;
-        }
-        expanding_ = false;
+        });
         realign_after_removal(touched);
         return;
     }

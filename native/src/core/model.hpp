@@ -269,6 +269,20 @@ private:
     void drop_dead_template_tuples(ChannelId c);
     void sync_tuples(RequirementId id, std::vector<TupleKey> tuples, bool restrict_to_channel, ChannelId channel);
     void align_pair(const Template& t);
+    // Runs f with expanding_ set: the keys it inserts or removes are alignment's own, and are
+    // not aligned again.
+    template <class F>
+    void while_expanding(F&& f) {
+        const bool was = expanding_;
+        expanding_ = true;
+        try {
+            f();
+        } catch (...) {
+            expanding_ = was;
+            throw;
+        }
+        expanding_ = was;
+    }
     // The keys an aligning pair template removes together with `id` (its partners).
     std::vector<CpId> aligned_partners(CpId id) const;
     // After a key and its partners were removed from the `touched` channels.

@@ -133,14 +133,7 @@ bool Model::reexpand_pair_next_to(RequirementId id, ChannelId c, CpId key, bool 
         // other key lacks one (align_pair then does just this).
         if (table.size() != here - 1 || here - 1 != there) return false;
         const double at = time_grid_.value(time);
-        expanding_ = true;
-        try {
-            insert_cp(other, at, value_at(other, at));
-        } catch (...) {
-            expanding_ = false;
-            throw;
-        }
-        expanding_ = false;
+        while_expanding([&] { insert_cp(other, at, value_at(other, at)); });
         return true;
     }
     // The key's pair, unless an expansion inside this change (alignment's) has seen to it.
@@ -212,10 +205,10 @@ void Model::align_pair(const Template& t) {
     std::vector<int64_t> only_a, only_b;
     std::set_difference(ta.begin(), ta.end(), tb.begin(), tb.end(), std::back_inserter(only_a));
     std::set_difference(tb.begin(), tb.end(), ta.begin(), ta.end(), std::back_inserter(only_b));
-    expanding_ = true;
-    for (int64_t time : only_a) insert_cp(b, time_grid_.value(time), value_at(b, time_grid_.value(time)));
-    for (int64_t time : only_b) insert_cp(a, time_grid_.value(time), value_at(a, time_grid_.value(time)));
-    expanding_ = false;
+    while_expanding([&] {
+        for (int64_t time : only_a) insert_cp(b, time_grid_.value(time), value_at(b, time_grid_.value(time)));
+        for (int64_t time : only_b) insert_cp(a, time_grid_.value(time), value_at(a, time_grid_.value(time)));
+    });
 }
 
 void Model::expand_channel(RequirementId id, ChannelId c) {
