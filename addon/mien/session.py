@@ -344,7 +344,8 @@ class Session:
         blender_only, model_only, _revalued = keydiff.time_diff(want, co)
         if blender_only or model_only:
             self._match_keys(fc, old, co, ids, ts, vs, blender_only, model_only)
-        co, _sel, hl, hr = curves.read_fcurve(fc, with_selection=False)
+            co = curves.read_co(fc)
+        hl, hr = curves.read_handles(fc)
         if len(co) != len(want):
             curves.resize(fc, len(ids))  # slot by slot, as a last resort
             co, _sel, hl, hr = curves.read_fcurve(fc, with_selection=False)
