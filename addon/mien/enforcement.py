@@ -250,9 +250,13 @@ def _edit(s, changed, cur):
             _begin(s, moves, orders, stop_at_boundary=selection_move)
         post = _memory_parts(s)
         if post != pre:
-            touched = [ch.fcurve for i, ch in enumerate(s.channels)
+            touched = [ch for i, ch in enumerate(s.channels)
                        if ch.fcurve is not None and (i in changed or pre[i] != post[i])]
-            persistence.remember_repair(key, persistence.digest_of_parts(pre), touched)
+            # Keys only moved: the session's own record of what it wrote (reading the curves
+            # whole again would cost the first move of a drag over long curves most of its time).
+            moved = [] if structural else [(ch.path, ch.shown.copy()) for ch in touched if ch.shown is not None]
+            read = [ch.fcurve for ch in touched if structural or ch.shown is None]
+            persistence.remember_repair(key, persistence.digest_of_parts(pre), read, moved)
 
 
 def _memory_parts(s, cur=None):
@@ -445,23 +449,33 @@ def commit_pending(s, sort=False):
 
 def poll_transform_end(s):
     """Called from a timer: once the transform that made the pending edit has finished
-    (a new operator was registered), commit it."""
+    (a new operator was registered), commit it. True while an edit is still pending."""
     p = s.pending
     if p is None:
         return False
     marker = operator_marker()
     if marker is not None and p.op_marker is not None and marker != p.op_marker:
-        s.resolve()
-        for i in p.channels:
-            ch = s.channels[i]
-            if ch.fcurve is None:
-                return True
-            if not keydiff.same(curves.read_co(ch.fcurve), ch.shown.co):
-                process(s)
-                return s.pending is not None
-        commit_pending(s, sort=True)
-        return False
+        return finish_transform(s)
     return True
+
+
+def finish_transform(s):
+    """The transform that made the pending edit has finished: commit the edit, unless its keys
+    moved again after the last update (that move is enforced first). True while an edit is
+    still pending."""
+    p = s.pending
+    if p is None:
+        return False
+    s.resolve()
+    for i in p.channels:
+        ch = s.channels[i]
+        if ch.fcurve is None:
+            return True
+        if not keydiff.same(curves.read_co(ch.fcurve), ch.shown.co):
+            process(s)
+            return s.pending is not None
+    commit_pending(s, sort=True)
+    return False
 
 
 def cancel_pending(s):

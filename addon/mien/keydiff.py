@@ -89,17 +89,19 @@ def match_move(ref_ids, ref_co, cur_co, cur_sel):
     Unselected current keys must appear, in order, among the reference keys with unchanged
     coordinates; the reference keys they skip are the moved ones and are matched, by rank, to
     the selected current keys (a translation or positive scaling keeps their order even when
-    Blender re-sorted the array mid-drag). Returns (cur_ids, moved reference indices) or None."""
+    Blender re-sorted the array mid-drag). Returns (cur_ids, moved reference indices) or None;
+    cur_ids is ref_ids itself where every key kept its place (no copy of a long channel's ids,
+    and same_ids is then an identity test)."""
     n = len(ref_ids)
     if len(cur_co) != 2 * n or len(cur_sel) != n:
         return None
     f, l = key_span(ref_co, cur_co)
-    cur_ids = list(ref_ids)
     if l <= f:
-        return cur_ids, []
+        return ref_ids, []
     cu = [i for i in range(f, l) if not cur_sel[i]]
     cs = [i for i in range(f, l) if cur_sel[i]]
     skipped = []
+    placed = []  # (current index, reference index) of the unselected keys
     g = f
     for b in cu:
         tb, vb = cur_co[2 * b], cur_co[2 * b + 1]
@@ -108,12 +110,16 @@ def match_move(ref_ids, ref_co, cur_co, cur_sel):
             g += 1
         if g >= l:
             return None
-        cur_ids[b] = ref_ids[g]
+        placed.append((b, g))
         g += 1
     skipped.extend(range(g, l))
     if len(skipped) != len(cs):
         return None
-    for a, b in zip(skipped, cs):
+    placed.extend(zip(cs, skipped))
+    if all(b == a for b, a in placed):
+        return ref_ids, skipped
+    cur_ids = list(ref_ids)
+    for b, a in placed:
         cur_ids[b] = ref_ids[a]
     return cur_ids, skipped
 

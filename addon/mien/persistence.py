@@ -82,12 +82,16 @@ def digest_of_parts(parts):
     return hash(tuple(parts))
 
 
-def remember_repair(key, before_digest, fcurves):
-    """The curves `fcurves` (and the Key's state) are the repair of the state `before_digest`."""
+def remember_repair(key, before_digest, fcurves=(), moved=()):
+    """The Key's curves as a repair left them, for the state `before_digest`: `fcurves` read
+    whole from Blender; `moved`, (data path, Snap) of curves whose keys the repair only moved,
+    as the session wrote them (no read: a drag's first move does this, over long curves). A
+    redo writes those keys' positions and handles back over the same keys, whose
+    interpolation and handle types the undo step already holds."""
     if before_digest is None:
         return
-    data = {fc.data_path: curves.read_full(fc) for fc in fcurves}
-    _redo_repairs[(key.name, before_digest)] = (data, key.get(STATE_PROPERTY))
+    whole = {fc.data_path: curves.read_full(fc) for fc in fcurves}
+    _redo_repairs[(key.name, before_digest)] = (whole, dict(moved), key.get(STATE_PROPERTY))
     while len(_redo_repairs) > MAX_REDO_REPAIRS:
         _redo_repairs.pop(next(iter(_redo_repairs)))
 
@@ -100,10 +104,15 @@ def reapply_repair(key, digest=None):
     hit = _redo_repairs.get((key.name, digest_key(key) if digest is None else digest))
     if hit is None:
         return False
-    data, state = hit
-    for path, d in data.items():
+    whole, moved, state = hit
+    targets = {path: compat.find_fcurve(key, path) for path in moved}
+    if any(fc is None or len(fc.keyframe_points) != moved[path].n for path, fc in targets.items()):
+        return False  # not the keys the repair moved: nothing is written
+    for path, d in whole.items():
         fc = compat.find_fcurve(key, path) or compat.new_fcurve(key, path)
         curves.write_full(fc, d)  # exactly as remembered: no FCurve.update()
+    for path, snap in moved.items():
+        curves.write_keys(targets[path], snap.co, snap.hl, snap.hr, snap.sel)
     if state is not None:
         key[STATE_PROPERTY] = state
     print("Mien: redo brought back an edit Mien had repaired; the repair is shown again")

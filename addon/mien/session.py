@@ -490,3 +490,6 @@ class Session:
 
     def poll_transform_end(self):
         return enforcement.poll_transform_end(self)
+
+    def finish_transform(self):
+        return enforcement.finish_transform(self)

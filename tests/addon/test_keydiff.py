@@ -109,3 +109,38 @@ def test_differing_items_refuses_arrays_of_different_lengths():
         assert "length" in str(e)
     else:
         raise AssertionError("arrays of different lengths were compared")
+
+
+def test_match_move_names_each_key_of_a_drag_also_when_blender_resorted_them():
+    rng = random.Random(11)
+    resorted = kept = 0
+    for _ in range(2000):
+        n = rng.randrange(1, 60)
+        channel = random_channel(rng, n)
+        ids = range(100, 100 + n)
+        grabbed = set(rng.sample(range(n), rng.randrange(1, min(n, 6) + 1)))
+        dt, dv = rng.choice((0.0, 0.5, -0.5, 3.5, -7.5, 40.5)), 1000.0 + rng.random()
+        moved = [((t + dt, v + dv) if j in grabbed else (t, v), ids[j], j in grabbed)
+                 for j, (t, v) in enumerate(channel)]
+        moved.sort(key=lambda k: k[0][0])  # Blender re-sorts a transformed curve by time
+        cur_co = keys([k[0] for k in moved])
+        cur_sel = array.array("b", [1 if k[2] else 0 for k in moved])
+        got = keydiff.match_move(ids, keys(channel), cur_co, cur_sel)
+        assert got is not None
+        cur_ids, skipped = got
+        expected = [k[1] for k in moved]
+        assert list(cur_ids) == expected
+        assert sorted(skipped) == sorted(grabbed)
+        if expected == list(ids):
+            assert cur_ids is ids  # no key changed places: the same sequence, not a copy
+            kept += 1
+        else:
+            resorted += 1
+    assert resorted > 200 and kept > 200
+
+
+def test_match_move_refuses_a_change_of_unselected_keys():
+    channel = [(1.0, 0.1), (5.0, 0.2), (9.0, 0.3)]
+    cur = keys([(1.0, 0.1), (5.0, 0.25), (9.0, 0.3)])
+    assert keydiff.match_move(range(3), keys(channel), cur, array.array("b", [0, 0, 0])) is None
+    assert keydiff.match_move(range(3), keys(channel), cur, array.array("b", [0, 1, 0])) == (range(3), [1])

@@ -216,7 +216,7 @@ def drag(obj, s, grabbed, moves, label):
             handler.append(sum(handler_times[n0:]))  # every handler call this move caused
             python.append(handler[-1] - sum(handler_engine[n0:]))
     t = time.perf_counter()
-    sessions.flush()
+    s.finish_transform()  # what the timer does once the transform's operator is registered
     t_commit = time.perf_counter() - t
     first = 1000 * handler[0] if handler else 0.0
     handler = handler[1:]  # the first move starts the edit (reads every channel once): apart

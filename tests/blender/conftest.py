@@ -145,6 +145,19 @@ def update():
     bpy.context.view_layer.update()
 
 
+def push_undo_before_the_handler(message):
+    """An undo step pushed as Blender's UI pushes a one-shot edit's: before Mien's handler has
+    seen the edit. bpy.ops runs a depsgraph update before every operator, so the session is
+    kept from acting on it, and the Key is tagged again for the next update to show Mien."""
+    s = sessions.get_session()
+    s.busy = True
+    try:
+        assert bpy.ops.ed.undo_push(message=message) == {'FINISHED'}
+    finally:
+        s.busy = False
+    s.key.update_tag()
+
+
 def session():
     return sessions.get_session()
 

@@ -7,9 +7,9 @@ import array
 
 import bpy
 
-from conftest import (REQ_JAW_STEP, REQ_KEY_GAP, deselect_all, fcurve, keys, load_requirements, make_face,
-                      move_key, select, update)
-from mien import resync, sessions
+from conftest import (REQ_JAW_STEP, REQ_KEY_GAP, deselect_all, fcurve, handles, keys, load_requirements,
+                      make_face, move_key, push_undo_before_the_handler, select, update)
+from mien import persistence, resync, sessions
 from mien.session import Session
 
 
@@ -94,6 +94,41 @@ def test_drag_undo_and_redo_keep_the_session(enable):
     k = keys(obj, "JawOpen")
     assert abs(k[1][1] - 0.9) < 1e-4 and k[2][1] > 0.3, k
     assert all(abs(b[1] - a[1]) <= 0.3 + 1e-4 for a, b in zip(k, k[1:])), k
+
+
+def test_redo_of_a_one_shot_edit_shows_its_repair_again(enable, monkeypatch):
+    """A typed value's undo step is pushed before Mien repairs (as Blender's UI does), so it
+    holds the unrepaired keys; once a later step is pushed, the repair is in no step. Redo to
+    the typed value's step shows the repair Mien remembered, keys and handles exactly."""
+    obj, s, before = ready(enable)
+    select(obj, "JawOpen", {1})
+    move_key(obj, "JawOpen", 1, 10, 0.9)
+    push_undo_before_the_handler("Value")
+    assert keys(obj, "JawOpen")[2][1] == 0.0  # the step holds the keys as typed
+    update()
+    sessions.flush()
+    repaired = blender_keys(obj)
+    repaired_handles = {name: handles(obj, name) for name in repaired}
+    assert repaired["JawOpen"][1][1] > 0.89 and repaired["JawOpen"][2][1] > 0.55, repaired
+    fcurve(obj, "Smile").keyframe_points[1].co = (15, 0.35)  # a later edit, its own step
+    update()
+    bpy.ops.ed.undo_push(message="Value")
+    shown = []
+    reapply = persistence.reapply_repair
+    monkeypatch.setattr(persistence, "reapply_repair", lambda *a, **k: shown.append(reapply(*a, **k)) or shown[-1])
+    for _ in range(2):
+        assert bpy.ops.ed.undo() == {'FINISHED'}
+        update()
+    assert blender_keys(bpy.data.objects["Face"]) == before
+    assert bpy.ops.ed.redo() == {'FINISHED'}
+    obj = bpy.data.objects["Face"]
+    assert shown and shown[-1] is True, "redo did not show the remembered repair"
+    assert blender_keys(obj) == repaired
+    assert {name: handles(obj, name) for name in repaired} == repaired_handles
+    update()
+    assert blender_keys(obj) == repaired
+    assert sessions.get_session() is s
+    assert_like_a_build(s)
 
 
 def test_undo_brings_back_values_between_grid_points(enable):

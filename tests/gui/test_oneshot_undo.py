@@ -15,7 +15,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
 from common import all_keys, ev, keys, screenshot  # noqa: E402
 
-from conftest import REQ_JAW_STEP  # noqa: E402
+from conftest import REQ_JAW_STEP, push_undo_before_the_handler  # noqa: E402
 
 REQ = REQ_JAW_STEP
 
@@ -44,7 +44,7 @@ def scenario(res):
     kb = O().data.shape_keys.key_blocks["JawOpen"]
     kb.value = 0.6
     kb.keyframe_insert("value", frame=15)
-    bpy.ops.ed.undo_push(message="Insert Keyframe")
+    push_undo_before_the_handler("Insert Keyframe")
     yield 0.8
     k = keys(O(), "JawOpen")
     res.check(approx(k, [(1, 0.0), (10, 0.3), (15, 0.6), (20, 0.3), (60, 0.0)]),
@@ -63,7 +63,7 @@ def scenario(res):
     kb = O().data.shape_keys.key_blocks["JawOpen"]
     kb.value = 0.95
     kb.keyframe_insert("value", frame=40)
-    bpy.ops.ed.undo_push(message="Insert Keyframe")
+    push_undo_before_the_handler("Insert Keyframe")
     yield 0.8
     res.check(all_keys(O()) == before_b, "B: the rejected key is gone, the rest exactly as before")
     s = common.sessions.get_session()
@@ -82,7 +82,7 @@ def scenario(res):
         kp.select_control_point = (i == 1)
     # 20 is held at <= 0.3 by the blocked key at 60, so 15 stays <= 0.6 and 10 <= 0.9
     fc.keyframe_points[1].co_ui = (10, 0.95)
-    bpy.ops.ed.undo_push(message="Value")
+    push_undo_before_the_handler("Value")
     yield 0.8
     k = keys(O(), "JawOpen")
     res.check(abs(k[1][1] - 0.9) < 2e-3, "C: the typed key stopped at its boundary 0.9 (%.4f)" % k[1][1])
