@@ -13,8 +13,9 @@
 # lists the synthetic sizes; add 100 where the machine has the memory for the old binary
 # (checked on the engine's model, about 0.5 KB per key: 100x is 10 M keys, 5 GB; on columns
 # about 6 B per key). The capture's .blend is timed with mien-check's short Blender
-# start (the default) and with a usual one (MIEN_BLENDER_FULL_START=1). Needs python3 and, for
-# the .blend cases, Blender ($MIEN_BLENDER or blender); MIEN_BENCH_NO_BLEND=1 leaves them out.
+# start (the default) and with a usual one (MIEN_BLENDER_FULL_START=1). Needs python3, GNU time
+# (/usr/bin/time, for the peak memory) and, for the .blend cases, Blender ($MIEN_BLENDER or
+# blender); MIEN_BENCH_NO_BLEND=1 leaves them out.
 # Data: $MIEN_SHARED_DIR (default: ../shared beside the source tree), requirements:
 # examples/requirements/livelinkface-take.toml.
 set -euo pipefail
@@ -126,7 +127,7 @@ EOF
 # .csv takes: wall, CPU, peak memory per key and throughput; old and new alternately.
 csv_bench() {  # label input keys
   python3 - "$runs" "$reqs" "$1" "$2" "$3" "$check" $old <<'EOF'
-import os, statistics, subprocess, sys, time
+import os, statistics, subprocess, sys, tempfile, time
 runs, reqs, label, path, keys = int(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4], int(sys.argv[5])
 binaries = sys.argv[6:]
 names = ["new", "old"][:len(binaries)]
@@ -144,7 +145,17 @@ for _ in range(runs):
             sys.exit("bench: %s (%s) failed (exit %d): %s" % (label, name, rc, err))
         stats[name][0].append(wall)
         stats[name][1].append(ru.ru_utime + ru.ru_stime)
-        stats[name][2].append(ru.ru_maxrss * 1024)
+# The peak of a process forked from this Python starts at Python's own resident size (a fork
+# shares its pages, and exec keeps the larger high-water mark), so it is read by GNU time, a
+# small process between the two, in one more run of each binary.
+for name, binary in zip(names, binaries):
+    if os.path.exists("/usr/bin/time"):
+        with tempfile.NamedTemporaryFile("r") as out:
+            subprocess.run(["/usr/bin/time", "-f", "%M", "-o", out.name, binary, path, "--requirements", reqs],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            stats[name][2].append(int(out.read().split()[-1]) * 1024)
+    else:
+        sys.exit("bench: /usr/bin/time (Debian package time) is needed for the peak memory")
 for name in names:
     walls, cpus, rss = stats[name]
     med = statistics.median(walls)
