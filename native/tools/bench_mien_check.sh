@@ -31,6 +31,7 @@ data="$shared/data/livelinkface"
 [ -f "$reqs" ] || { echo "bench: no requirements at $reqs" >&2; exit 2; }
 [ -f "$data/facial.csv" ] || { echo "bench: no captures in $data" >&2; exit 2; }
 command -v "$check" >/dev/null || { echo "bench: cannot run $check" >&2; exit 2; }
+[ -x /usr/bin/time ] || { echo "bench: GNU time (/usr/bin/time, Debian package time) is needed for the peak memory" >&2; exit 2; }
 
 tmp="$(mktemp -d "${TMPDIR:-/tmp}/mien-check-bench-XXXXXX")"
 trap 'rm -rf "$tmp"' EXIT
@@ -149,13 +150,10 @@ for _ in range(runs):
 # shares its pages, and exec keeps the larger high-water mark), so it is read by GNU time, a
 # small process between the two, in one more run of each binary.
 for name, binary in zip(names, binaries):
-    if os.path.exists("/usr/bin/time"):
-        with tempfile.NamedTemporaryFile("r") as out:
-            subprocess.run(["/usr/bin/time", "-f", "%M", "-o", out.name, binary, path, "--requirements", reqs],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            stats[name][2].append(int(out.read().split()[-1]) * 1024)
-    else:
-        sys.exit("bench: /usr/bin/time (Debian package time) is needed for the peak memory")
+    with tempfile.NamedTemporaryFile("r") as out:
+        subprocess.run(["/usr/bin/time", "-f", "%M", "-o", out.name, binary, path, "--requirements", reqs],
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        stats[name][2].append(int(out.read().split()[-1]) * 1024)
 for name in names:
     walls, cpus, rss = stats[name]
     med = statistics.median(walls)
