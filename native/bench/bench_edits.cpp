@@ -1,10 +1,10 @@
 // What the edits around a drag cost on a long take, through the C ABI alone (so the same
 // file builds against any version of the library, for before/after series): loading a take,
 // inserting and removing a key (also next to coupled channels and time windows), adding and
-// removing a local constraint, withdrawing and posing a requirement set on one channel, over a
-// second of one channel and over every channel, and many such cycles in a row. 52 ARKit
-// channels of N keys each, three frames apart, with a range on every key and a speed limit
-// between neighbours.
+// removing a local constraint, withdrawing and posing a requirement set on one channel (also on
+// a short channel beside long ones), over a second of one channel and over every channel, and
+// many such cycles in a row. 52 ARKit channels of N keys each, three frames apart, with a range
+// on every key and a speed limit between neighbours.
 #include <benchmark/benchmark.h>
 
 #include <ctime>
@@ -248,7 +248,30 @@ void time_withdraw_or_pose(benchmark::State& state, mien_model* m, const char* s
 }
 
 // The same, one half timed.
-void BM_WithdrawOrPose(benchmark::State& state) { time_withdraw_or_pose(state, take_with_jaw_set(state).m, "jaw"); }
+void BM_WithdrawOrPose(benchmark::State& state) {
+    Take& take = take_with_jaw_set(state);
+    time_withdraw_or_pose(state, take.m, "jaw");
+    // One constraint per key of the channel: its cost per key stays, the keys grow with N.
+    state.counters["keys_per_second"] = benchmark::Counter(take.n, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// The same requirement over the whole of a channel that keeps 1000 keys while the other 51
+// grow to N: what it covers, not the take.
+void BM_WithdrawOrPoseShortChannel(benchmark::State& state) {
+    const int n = static_cast<int>(state.range(0));
+    static std::map<int, std::unique_ptr<Take>> cache;
+    auto& slot = cache[n];
+    if (!slot) {
+        slot = make_take(n, nullptr);
+        constexpr int kShort = 1000;
+        std::vector<double> t(kShort);
+        for (int j = 0; j < kShort; ++j) t[static_cast<size_t>(j)] = 3.0 * j;
+        const std::vector<double> v = channel_values(17, kShort);
+        expect_ok(mien_channel_set_cps(slot->m, 17, t.data(), v.data(), kShort, nullptr), nullptr, "short channel");
+        expect_ok(mien_requirements_load_string(slot->m, kJawSet, "jaw.toml"), nullptr, "jaw set");
+    }
+    time_withdraw_or_pose(state, slot->m, "jaw");
+}
 
 // A set of one requirement over a second of one channel, withdrawn and posed again, one half
 // timed: what it covers, not the take.
@@ -342,6 +365,10 @@ BENCHMARK(BM_InsertRemoveBeside)
 BENCHMARK(BM_LocalAddRemove)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_WithdrawPose)->Arg(1000)->Arg(4000)->Arg(16000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_WithdrawOrPose)
+    ->ArgsProduct({{1000, 4000, 16000}, {0, 1}})
+    ->ArgNames({"n", "posed"})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_WithdrawOrPoseShortChannel)
     ->ArgsProduct({{1000, 4000, 16000}, {0, 1}})
     ->ArgNames({"n", "posed"})
     ->Unit(benchmark::kMicrosecond);
