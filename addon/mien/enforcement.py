@@ -10,6 +10,7 @@ Every function takes the Session (session.py); keys are read through curves.py a
 through the session's methods.
 """
 
+import array
 import json
 import os
 import time
@@ -82,23 +83,24 @@ def process(s, full=False):
             # step before this repair. Remember the repair for redo, as for one-shot edits.
             marker = operator_marker()
             late = (p.op_marker is not None and marker is not None and marker != p.op_marker)
-            before = persistence.digest_key(s.key) if late else None
+            before = [] if late else None  # the digest's parts of what Blender shows, unrepaired
             chans = set(p.channels) | set(p.dirty)
             # the F-curve references resolved when the drag began stay valid while it runs
             # (undo, redo and load drop the session); a removed curve raises ReferenceError
             try:
-                handled = _continue_pending(s)
+                handled = _continue_pending(s, before)
             except ReferenceError:
                 handled = False
             if DEBUG:
                 print("mien: late=%s handled=%s marker=%s/%s" % (late, handled, marker, p.op_marker))
-            if handled and late:
+            if handled and late and before:
                 if s.pending is not None:
                     chans |= set(s.pending.dirty)
-                key = s.key
-                if persistence.digest_key(key) != before:
-                    persistence.remember_repair(key, before, [s.channels[i].fcurve for i in sorted(chans)
-                                                  if s.channels[i].fcurve is not None])
+                if _memory_parts(s) != before:
+                    # the grabbed keys only moved: the session's own record of what it wrote
+                    moved = [(ch.path, ch.shown.copy()) for ch in (s.channels[i] for i in sorted(chans))
+                             if ch.fcurve is not None and ch.shown is not None]
+                    persistence.remember_repair(s.key, persistence.digest_of_parts(before), (), moved)
         if not handled:
             s.resolve()
             _full_scan(s)
@@ -112,15 +114,17 @@ def process(s, full=False):
             del s.timings[:50000]
 
 
-def _continue_pending(s):
+def _continue_pending(s, found_parts=None):
     """Fast path during a drag: only the grabbed keys are read, at the array slots they held
     after the last move, so a mouse move costs the same however long the take is. When a
     grabbed slot no longer holds a selected key (Blender re-sorted the array as a key passed
     a neighbour), that channel is read whole and matched by selection and snapshot. Returns
-    False when the change is not a continuation of the pending edit."""
+    False when the change is not a continuation of the pending edit. found_parts: a list that
+    gets the parts of persistence.digest_key() for the keys as found, before any is written."""
     p = s.pending
     targets = {}
     orders = {}
+    found = {}  # channel -> its keys as Blender shows them now
     any_change = False
     for i in p.channels:
         ch = s.channels[i]
@@ -140,13 +144,18 @@ def _continue_pending(s):
                 break
             got[cp] = tv
         if got is not None:
+            co = array.array("f", shown.co) if found_parts is not None else None
             for cp, tv in got.items():
                 j = where[cp]
                 if tv[0] != shown.co[2 * j] or tv[1] != shown.co[2 * j + 1]:
                     any_change = True
                 targets[cp] = tv
+                if co is not None:
+                    co[2 * j], co[2 * j + 1] = tv
+            found[i] = (co, None)
             continue
         co, sel, _hl, _hr = curves.read_fcurve(fc, with_handles=False)
+        found[i] = (co, sel)
         if not keydiff.same(co, shown.co):
             any_change = True
         m = keydiff.match_move(shown.ids, shown.co, co, sel)
@@ -164,6 +173,8 @@ def _continue_pending(s):
         return False  # something else changed (or a confirm): look at everything
     if any(cp not in targets for cp in p.grabbed):
         return False
+    if found_parts is not None:
+        found_parts.extend(_memory_parts(s, found))
     if all(targets[cp] == p.start[cp] for cp in p.grabbed) and not orders:
         # every grabbed key is back where it started: a cancelled transform (Blender puts
         # the grabbed keys back, not the repaired ones) or a drag back to the start point.

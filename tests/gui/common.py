@@ -381,6 +381,33 @@ def view_all(win, area):
         bpy.ops.graph.view_all()
 
 
+def face_in_graph_editor(requirements, curves=None):
+    """enforced_face() shown whole in the Graph Editor, with an undo step pushed to come back
+    to. A generator (yield from it): returns (window, Graph Editor area)."""
+    enforced_face(requirements, curves)
+    win, area = graph_area()
+    yield 1.0
+    view_all(win, area)
+    bpy.ops.ed.undo_push(message="scene ready")
+    yield 0.5
+    return win, area
+
+
+def grab_key(win, area, frame, value):
+    """Click the key at (frame, value) and press G. A generator: returns the key's window
+    position, where the transform starts."""
+    x, y = key_to_window(area, frame, value)
+    ev(win, 'MOUSEMOVE', 'NOTHING', x, y)
+    yield 0.2
+    ev(win, 'LEFTMOUSE', 'PRESS', x, y)
+    ev(win, 'LEFTMOUSE', 'RELEASE', x, y)
+    yield 0.4
+    ev(win, 'G', 'PRESS', x, y, unicode='g')
+    ev(win, 'G', 'RELEASE', x, y)
+    yield 0.4
+    return x, y
+
+
 def all_keys(obj):
     out = {}
     for fc in compat.key_fcurves(obj.data.shape_keys):

@@ -42,15 +42,7 @@ def status_bar_text(win, shot):
 def drag(res, win, area, counter, what):
     """G on the key at frame 9, ten mouse moves up by a little; returns (redraws per move,
     screenshot in the middle)."""
-    x, y = key_to_window(area, 9, 0.3)
-    ev(win, 'MOUSEMOVE', 'NOTHING', x, y)
-    yield 0.2
-    ev(win, 'LEFTMOUSE', 'PRESS', x, y)
-    ev(win, 'LEFTMOUSE', 'RELEASE', x, y)
-    yield 0.4
-    ev(win, 'G', 'PRESS', x, y, unicode='g')
-    ev(win, 'G', 'RELEASE', x, y)
-    yield 0.4
+    x, y = yield from common.grab_key(win, area, 9, 0.3)
     _, y_to = key_to_window(area, 9, 0.36)
     counts = []
     for i in range(1, 11):

@@ -29,13 +29,8 @@ def O():
 
 
 def scenario(res):
-    s = common.enforced_face(REQ, {"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
-                                   "Smile": [(1, 0.1), (30, 1.0), (60, 0.1)]})
-    win, area = common.graph_area()
-    yield 1.0
-    common.view_all(win, area)
-    bpy.ops.ed.undo_push(message="scene ready")
-    yield 0.5
+    win, area = yield from common.face_in_graph_editor(
+        REQ, {"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)], "Smile": [(1, 0.1), (30, 1.0), (60, 0.1)]})
     before = all_keys(O())
 
     # ---- 1. drag past the feasible range

@@ -118,14 +118,10 @@ def key_value_field(win, region, frame, value):
 
 
 def scenario(res):
-    common.enforced_face(REQ, {"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
-                               "Smile": [(1, 0.1), (30, 0.6), (60, 0.1)],
-                               "Brow": [(1, 0.0), (10, 0.25), (20, 0.5), (30, 0.25), (60, 0.0)]})
-    win, area = common.graph_area()
-    yield 1.0
-    common.view_all(win, area)
-    bpy.ops.ed.undo_push(message="scene ready")
-    yield 0.5
+    win, area = yield from common.face_in_graph_editor(
+        REQ, {"JawOpen": [(1, 0.0), (10, 0.2), (20, 0.0), (60, 0.0)],
+              "Smile": [(1, 0.1), (30, 0.6), (60, 0.1)],
+              "Brow": [(1, 0.0), (10, 0.25), (20, 0.5), (30, 0.25), (60, 0.0)]})
 
     # ---- A. past the neighbour in time
     before = all_keys(O())

@@ -30,12 +30,7 @@ def approx(a, b, tol=2e-3):
 
 
 def scenario(res):
-    common.enforced_face(REQ)
-    win, area = common.graph_area()
-    yield 1.0
-    common.view_all(win, area)
-    bpy.ops.ed.undo_push(message="scene ready")
-    yield 0.5
+    win, area = yield from common.face_in_graph_editor(REQ)
     x, y = area.x + area.width // 2, area.y + area.height // 2
     ev(win, 'MOUSEMOVE', 'NOTHING', x, y)
 
