@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
 
 #include <fmt/format.h>
@@ -784,10 +785,21 @@ ExpressionDef parse_expression(const std::string& text, const std::string& origi
             r.fail(*t, fmt::format("cps.{} has {} times but {} values", ch.alias, times.size(), values.size()));
         if (def.snapshot && values.size() != 1)
             r.fail(*t, fmt::format("a snapshot has one CP per channel; cps.{} has {}", ch.alias, values.size()));
+        // Frames and seconds in one channel would order its CPs differently at different frame
+        // rates; time 0 is the same in both.
+        std::optional<bool> channel_in_seconds;  // from its first time that is not 0
         for (size_t i = 0; i < values.size(); ++i) {
             Quantity q = times.empty() ? Quantity{0, Unit::Frames, 1} : r.time(*times[i], "times");
             if (def.snapshot && q.x != 0) r.fail(*times[i], "every CP of a snapshot is at time 0");
             if (q.x < 0) r.fail(*times[i], "times are counted from the start of the action and must not be negative");
+            if (q.x != 0) {
+                const bool in_seconds = q.unit == Unit::Seconds || q.unit == Unit::Milliseconds;
+                if (!channel_in_seconds) channel_in_seconds = in_seconds;
+                if (*channel_in_seconds != in_seconds)
+                    r.fail(*times[i], fmt::format("cps.{} mixes frames and seconds in its 'times': give them all in "
+                                                  "seconds (\"120ms\", \"2s\") or all in frames (5, \"5f\")",
+                                                  ch.alias));
+            }
             if (i > 0 && !(q.in_frames(1000.0) > ch.times.back().in_frames(1000.0)))
                 r.fail(*times[i], "times must increase along a channel");
             ch.times.push_back(q);

@@ -268,6 +268,11 @@ TEST_F(BadInput, ExpressionFileErrors) {
         {"name = \"x\"\n[cps.A]\nchannel = \"jawOpen\"\ntimes = [0]\nvalues = [0]\nrange = [1, 0]\n", 6, 9, "reversed"},
         // Malformed TOML (an unclosed table header).
         {"name = \"x\"\n[cps.A\nchannel = \"jawOpen\"\n", 2, 7, ""},
+        // Frames and seconds in one channel's times, either way round (0 belongs to both).
+        {"name = \"x\"\n[cps.A]\nchannel = \"jawOpen\"\ntimes = [\"0ms\", \"120ms\", 5]\nvalues = [0, 0.5, 0]\n", 4, 26,
+         "cps.A mixes frames and seconds"},
+        {"name = \"x\"\n[cps.A]\nchannel = \"jawOpen\"\ntimes = [0, \"3f\", \"0.5s\"]\nvalues = [0, 0.5, 0]\n", 4, 19,
+         "mixes frames and seconds"},
         // A unit where a time was expected.
         {"name = \"x\"\nspan = \"3/s\"\n[cps.A]\nchannel = \"jawOpen\"\ntimes = [0]\nvalues = [0]\n", 2, 8,
          "not a rate"},
@@ -285,6 +290,16 @@ TEST_F(BadInput, ExpressionFileErrors) {
     EXPECT_EQ(mien_expressions_load(m, "/no/such/folder"), MIEN_ERROR_IO);
     EXPECT_EQ(mien_requirements_load_file(m, "/no/such/file.toml"), MIEN_ERROR_IO);
     EXPECT_TRUE(Snapshot(m) == before);
+}
+
+TEST_F(BadInput, ExpressionTimesStartAtZeroInEitherUnit) {
+    const std::pair<const char*, const char*> channels[] = {
+        {"[0, \"120ms\", \"0.3s\"]", "[0, 0.5, 0]"}, {"[\"0f\", \"120ms\"]", "[0, 0.5]"}, {"[\"0ms\", 3, \"9f\"]", "[0, 0.5, 0]"}};
+    for (const auto& [times, values] : channels) {
+        const std::string path = write_temp("zero.toml", std::string("name = \"zero\"\n[cps.A]\nchannel = \"jawOpen\"\ntimes = ") +
+                                                             times + "\nvalues = " + values + "\n");
+        EXPECT_EQ(mien_expressions_load(m, path.c_str()), MIEN_OK) << times << ": " << mien_last_error();
+    }
 }
 
 TEST(State, RoundTripRestoresRequirementsActionsAndLocals) {
