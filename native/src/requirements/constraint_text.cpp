@@ -36,8 +36,10 @@ public:
         size_t start = pos_;
         bool double_sided = false;
         Quantity first;
+        size_t first_at = 0;
         if (looks_like_bound_then_le()) {
             first = bound();
+            first_at = bound_at_;
             skip();
             expect("<=", "expected '<=' after the lower bound");
             double_sided = true;
@@ -51,29 +53,36 @@ public:
             out_.interval_offset = start;
             expect("<=", "expected '<= upper bound' (form: lo <= expression <= hi)");
             out_.lo = first;
+            out_.lo_offset = first_at;
             out_.hi = bound();
+            out_.hi_offset = bound_at_;
         } else if (match_word("in")) {
             skip();
             out_.interval_offset = pos_;
             expect("[", "expected '[' to start the interval (form: expression in [lo, hi])");
             out_.lo = bound();
+            out_.lo_offset = bound_at_;
             skip();
             expect(",", "expected ',' between the interval's bounds");
             out_.hi = bound();
+            out_.hi_offset = bound_at_;
             skip();
             expect("]", "expected ']' to close the interval");
         } else if (match(">=")) {
-            out_.interval_offset = pos_ - 2;
+            out_.interval_offset = out_.hi_offset = pos_ - 2;
             out_.lo = bound();
+            out_.lo_offset = bound_at_;
             out_.hi = Quantity{kInfinity, Unit::None, 0};
         } else if (match("<=")) {
-            out_.interval_offset = pos_ - 2;
+            out_.interval_offset = out_.lo_offset = pos_ - 2;
             out_.lo = Quantity{-kInfinity, Unit::None, 0};
             out_.hi = bound();
+            out_.hi_offset = bound_at_;
         } else if (match("==") || match("=")) {
             out_.interval_offset = pos_ - 1;
             out_.lo = bound();
             out_.hi = out_.lo;
+            out_.lo_offset = out_.hi_offset = bound_at_;
         } else if (peek() == '>' || peek() == '<') {
             throw ParseFailure{pos_, "strict comparisons are not supported (intervals are closed): use >= or <="};
         } else if (pos_ >= s_.size()) {
@@ -321,9 +330,11 @@ private:
         return q;
     }
 
+    // One bound of the interval; bound_at_ is where it starts.
     Quantity bound() {
         skip();
         size_t at = pos_;
+        bound_at_ = at;
         bool negative = false;
         if (peek() == '-' || peek() == '+') {
             negative = peek() == '-';
@@ -346,6 +357,7 @@ private:
     const std::string& s_;
     ConstraintText& out_;
     size_t pos_ = 0;
+    size_t bound_at_ = 0;  // where the last bound() began
 };
 
 double frames_per_unit(Unit u, double fps) {
@@ -587,7 +599,7 @@ bool compile_constraint(const ConstraintText& c, const CompileContext& ctx, Cons
         // The interval in engine units.
         auto convert = [&](const Quantity& q, bool upper) {
             if (q.has_unit() && q.dim != dim)
-                throw ParseFailure{c.interval_offset,
+                throw ParseFailure{upper ? c.hi_offset : c.lo_offset,
                                    fmt::format("the {} bound is {}, but the expression is {}", upper ? "upper" : "lower",
                                                dim_name(q.dim), dim_name(dim))};
             return q.in_frames(ctx.fps);

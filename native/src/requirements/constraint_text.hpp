@@ -56,7 +56,8 @@ struct ConstraintText {
     std::vector<TextNode> nodes;  // root is the last
     std::vector<VarRef> vars;     // every occurrence, in order
     Quantity lo, hi;              // the allowed interval (x = +-inf for open sides)
-    size_t interval_offset = 0;
+    size_t interval_offset = 0;   // where the comparison or the interval starts
+    size_t lo_offset = 0, hi_offset = 0;  // where each bound is written (an open side: the comparison)
 };
 
 // Parse one constraint. Returns nullopt and fills `error` on failure.

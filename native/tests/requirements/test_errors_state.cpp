@@ -98,11 +98,17 @@ TEST_F(BadInput, UnknownUnit) {
     expect_rejected(m, kGood + "[[requirement]]\nname = \"q\"\nscope = \"channel\"\nchannel = \"jawOpen\"\n"
                                "during = [\"1 hour\", \"2s\"]\nconstraint = \"v <= 1\"\n",
                     MIEN_ERROR_PARSE, 10, 14, "unknown unit 'hour'");
-    // A time unit on a value, a rate on a time: the column is the comparison.
+    // A time unit on a value, a rate on a time: the column is the bound's.
     expect_rejected(m, kGood + "[[requirement]]\nname = \"q\"\nconstraint = \"v <= 3s\"\n", MIEN_ERROR_PARSE, 8,
-                    text_column(kC, 2), "a value");
+                    text_column(kC, 5), "the upper bound is a time, but the expression is a value");
     expect_rejected(m, kGood + "[[requirement]]\nname = \"q\"\nconstraint = \"t1 - t0 >= 3/s\"\n", MIEN_ERROR_PARSE, 8,
-                    text_column(kC, 8), "a rate");
+                    text_column(kC, 11), "a rate");
+    expect_rejected(m, kGood + "[[requirement]]\nname = \"q\"\nconstraint = \"v in [0, 2ms]\"\n", MIEN_ERROR_PARSE, 8,
+                    text_column(kC, 9), "the upper bound");
+    expect_rejected(m, kGood + "[[requirement]]\nname = \"q\"\nconstraint = \"1f <= t1 - t0 <= 2/s\"\n", MIEN_ERROR_PARSE,
+                    8, text_column(kC, 17), "the upper bound is a rate (per time), but the expression is a time");
+    expect_rejected(m, kGood + "[[requirement]]\nname = \"q\"\nconstraint = \"v = 1/s\"\n", MIEN_ERROR_PARSE, 8,
+                    text_column(kC, 4), "the lower bound");
     // Adding a time to a value.
     expect_rejected(m, kGood + "[[requirement]]\nname = \"q\"\nconstraint = \"v + 2s <= 1\"\n", MIEN_ERROR_PARSE, 8,
                     text_column(kC, 2), "cannot add a value and a time");
