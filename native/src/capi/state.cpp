@@ -117,9 +117,15 @@ mien_status mien_state_json(const mien_model* model, const char** out) {
             if (!all_valid(a.cps)) continue;
             json cps = json::array();
             for (CpId id : a.cps) cps.push_back(cp_ref(m, id));
+            // The requirements expression rules gave it, each posed or withdrawn for it alone.
+            json rules_posed = json::array();
+            for (const auto& rr : a.rule_requirements)
+                if (rr.requirement >= 0 && m.valid_requirement(rr.requirement))
+                    rules_posed.push_back({{"origin", rr.origin}, {"rule", rr.rule}, {"posed", posed_of(m, rr.requirement)}});
             actions.push_back({{"id", a.id}, {"expression", a.expression}, {"start", a.start}, {"choice", a.choice},
                                {"seed", a.seed}, {"intensity", a.intensity},
-                               {"posed", a.requirement < 0 || posed_of(m, a.requirement)}, {"cps", cps}});
+                               {"posed", a.requirement < 0 || posed_of(m, a.requirement)}, {"rules_posed", rules_posed},
+                               {"cps", cps}});
         }
         doc["actions"] = actions;
         auto* mm = const_cast<mien_model*>(model);
@@ -230,6 +236,14 @@ mien_status mien_state_restore(mien_model* model, const char* text) {
                 bind_action(m, s, std::move(act));
                 ExpressionAction* bound = s.find_action(id);
                 if (bound && bound->requirement >= 0) m.set_posed(bound->requirement, a.value("posed", true));
+                for (const json& saved : a.value("rules_posed", json::array())) {
+                    const std::string origin = saved.at("origin").get<std::string>();
+                    const size_t rule = saved.at("rule").get<size_t>();
+                    const bool posed = saved.at("posed").get<bool>();
+                    if (!bound) break;
+                    for (const auto& rr : bound->rule_requirements)
+                        if (rr.origin == origin && rr.rule == rule && rr.requirement >= 0) m.set_posed(rr.requirement, posed);
+                }
             }
         } catch (const json::exception& e) {
             fail(MIEN_ERROR_PARSE, std::string("state: ") + e.what());

@@ -326,6 +326,11 @@ TEST(State, RoundTripRestoresRequirementsActionsAndLocals) {
     ASSERT_EQ(mien_local_add(a, "jaw-here", MIEN_LOCAL_VALUE_RANGE, &jaw, 1, 0.3, 0.5, nullptr, &local), MIEN_OK)
         << mien_last_error();
     ASSERT_EQ(mien_set_posed(a, "shot-012", 0), MIEN_OK);
+    // The blink's requirement from the repertoire's expression rule, withdrawn for it alone.
+    const auto& blink = a->requirements->actions.front();
+    ASSERT_EQ(blink.expression, "blink");
+    ASSERT_EQ(blink.rule_requirements.size(), 1u);
+    ASSERT_EQ(mien_requirement_posed(a, blink.rule_requirements[0].requirement, 0), MIEN_OK);
     ASSERT_EQ(mien_rig_map(a, "custom", "jawOpen"), MIEN_OK);
     auto gone = requirements_named(a.model(), "keys-apart");
     ASSERT_EQ(gone.size(), 1u);
@@ -351,6 +356,8 @@ TEST(State, RoundTripRestoresRequirementsActionsAndLocals) {
     EXPECT_FALSE(requirements_named(b.model(), "speed-limit").empty());
     EXPECT_EQ(constraint_set(a.model()).size(), constraint_set(b.model()).size());
     EXPECT_EQ(b->requirements->actions.size(), 2u);
+    ASSERT_EQ(b->requirements->actions.front().rule_requirements.size(), 1u);
+    EXPECT_FALSE(b.model().requirement(b->requirements->actions.front().rule_requirements[0].requirement).posed);
     EXPECT_EQ(b->requirements->locals.size(), 1u);
     EXPECT_EQ(b->requirements->rig.table.at("custom"), "jawOpen");
     EXPECT_TRUE(all_satisfied(b.model()));
