@@ -54,6 +54,22 @@ std::string channel_key(std::string_view name) {
     strip("right", "r");
     strip("l", "l");
     strip("r", "r");
+    // Or at the start: "L_", "r.", "Left ", "right-", or a word before a capital ("LeftEyeBlink").
+    auto strip_prefix = [&](std::string_view prefix_lower, const char* s) {
+        if (!side.empty() || base.size() <= prefix_lower.size() + 1) return;
+        for (size_t i = 0; i < prefix_lower.size(); ++i)
+            if (std::tolower(static_cast<unsigned char>(base[i])) != prefix_lower[i]) return;
+        const char next = base[prefix_lower.size()];
+        const bool separated = is_separator(next);
+        const bool camel_word = prefix_lower.size() > 1 && std::isupper(static_cast<unsigned char>(next));
+        if (!(separated || camel_word)) return;
+        side = s;
+        base = base.substr(prefix_lower.size() + (separated ? 1 : 0));
+    };
+    strip_prefix("left", "l");
+    strip_prefix("right", "r");
+    strip_prefix("l", "l");
+    strip_prefix("r", "r");
     std::string key;
     key.reserve(base.size() + 2);
     for (char c : base)

@@ -524,6 +524,16 @@ TEST(RigMap, ResolvesTheSpellingsOfRealFiles) {
     EXPECT_EQ(mien::channel_key("eyeBlinkRight"), mien::channel_key("EyeBlink.r"));
     EXPECT_EQ(mien::channel_key("browInnerUp"), mien::channel_key("BrowInnerUp"));
     EXPECT_NE(mien::channel_key("browInnerUp"), mien::channel_key("browInnerUp_L"));
+    // The side at the start, as some rigs name it.
+    for (const char* left : {"L_eyeBlink", "l.eyeBlink", "Left eyeBlink", "left_eyeBlink", "LeftEyeBlink", "L-EyeBlink"})
+        EXPECT_EQ(mien::channel_key("eyeBlinkLeft"), mien::channel_key(left)) << left;
+    for (const char* right : {"R_eyeBlink", "Right.eyeBlink", "RightEyeBlink"})
+        EXPECT_EQ(mien::channel_key("eyeBlinkRight"), mien::channel_key(right)) << right;
+    // Not a side: a word that only starts with one, a capital letter starting a name.
+    EXPECT_NE(mien::channel_key("eyeBlinkLeft"), mien::channel_key("lefteyeBlink"));
+    EXPECT_EQ(mien::channel_key("Leftover"), "leftover");
+    EXPECT_EQ(mien::channel_key("Lips_Pucker"), "lipspucker");
+    EXPECT_EQ(mien::channel_key("RollLower"), "rolllower");
 
     // The three spellings of real files and Blender's .L / _L / Left conventions, on a rig
     // that has only that spelling (and a jaw no rule can guess).
