@@ -593,6 +593,27 @@ class RobustTests(Scratch):
         self.assertEqual(rc, 2)
         self.assertIn("JawOpen", report["inputs"][0]["error"])
 
+    def test_general_and_coupled_scopes_report_exactly(self):
+        # Frames 1-4: jaw 0.1, 0.7, 0.3, 0.6; smile 0.2, 0.2, 0.9, 0.65.
+        take = self.write("t.csv", HEADER + rows((0, 0.1, 0.2), (2, 0.7, 0.2), (4, 0.3, 0.9), (6, 0.6, 0.65)))
+        r = self.reqs('[[requirement]]\nname = "cap"\nscope = "general"\nconstraint = "v <= 0.65"\n'
+                      '[[requirement]]\nname = "pace"\nscope = "general"\n'
+                      'constraint = "(v1 - v0) / (t1 - t0) in [-0.45, 0.45]"\n'
+                      '[[requirement]]\nname = "together"\nscope = "coupled"\n'
+                      'channels = ["JawOpen", "MouthSmileLeft"]\nconstraint = "v0 - v1 in [-0.3, 0.3]"\n')
+        rc, report, stdout, stderr = self.check(take, "-r", r)
+        self.assertEqual(rc, 1, stdout + stderr)
+        found = sorted((v["requirement"], v["scope"], v["channels"], v["frames"], round(v["measured"], 6), v["allowed"])
+                       for v in report["inputs"][0]["violations"])
+        self.assertEqual(found, [
+            ("cap", "general", ["JawOpen"], [2.0], 0.7, [None, 0.65]),
+            ("cap", "general", ["MouthSmileLeft"], [3.0], 0.9, [None, 0.65]),
+            ("pace", "general", ["JawOpen"], [1.0, 2.0], 0.6, [-0.45, 0.45]),
+            ("pace", "general", ["MouthSmileLeft"], [2.0, 3.0], 0.7, [-0.45, 0.45]),
+            ("together", "coupled", ["JawOpen", "MouthSmileLeft"], [2.0], 0.5, [-0.3, 0.3]),
+            ("together", "coupled", ["JawOpen", "MouthSmileLeft"], [3.0], -0.6, [-0.3, 0.3]),
+        ], stdout)
+
     def test_expression_requirements_with_the_library(self):
         facial = os.path.join(DATA, "facial.csv")
         repertoire = os.path.join(SOURCE, "examples", "requirements", "repertoire.toml")
