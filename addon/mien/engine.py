@@ -218,6 +218,7 @@ class Scale(ctypes.Structure):
 
 
 _SIGNATURES.update({
+    "mien_channel_profile": (c_int32, [_P, c_int32, _pd, _pd, _pd]),
     "mien_selection_copy": (c_int32, [_P, _pi64, c_int32, POINTER(c_char_p)]),
     "mien_paste_options_default": (None, [POINTER(PasteOptions)]),
     "mien_selection_paste": (c_int32, [_P, c_char_p, POINTER(PasteOptions), POINTER(BlockingPolicy),
@@ -662,6 +663,12 @@ class Model:
         self._check(fn, getattr(self._lib, fn)(self._h, *args, byref(out)))
         text = (out.value or b"").decode("utf-8", "replace")
         return json.loads(text) if text else {}
+
+    def channel_profile(self, channel):
+        """(min, neutral, max) that copy and paste map channel's values between."""
+        out = [c_double(0.0) for _ in range(3)]
+        self._check("mien_channel_profile", self._lib.mien_channel_profile(self._h, channel, *map(byref, out)))
+        return tuple(x.value for x in out)
 
     def selection_copy(self, cps):
         """The CPs as a clip (a dict: the JSON of mien_selection_copy)."""

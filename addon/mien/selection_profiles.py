@@ -32,8 +32,17 @@ def _shape_keys(obj):
     return key.key_blocks if key is not None else {}
 
 
+def _starting_profiles(context, obj):
+    """{shape key: (min, neutral, max)} that copy and paste use now: a loaded requirement
+    file's profile where enforcement runs on the object, else the slider range and rest."""
+    s = sessions.get_session(context, create=False, obj=obj)
+    if s is None:
+        return {}
+    return {ch.name: s.model.channel_profile(ch.cid) for ch in s.channels if ch.cid >= 0}
+
+
 class MIEN_OT_profile_add(bpy.types.Operator):
-    """Override the profile of the selected channels (or of the active shape key), starting from their slider ranges and rest values"""
+    """Override the profile of the selected channels (or of the active shape key), starting from the profile they have now (a loaded requirement file's, or their slider ranges and rest values)"""
     bl_idname = "mien.profile_add"
     bl_label = "Override Profile"
     bl_options = {'REGISTER', 'UNDO'}
@@ -55,14 +64,18 @@ class MIEN_OT_profile_add(bpy.types.Operator):
             self.report({'ERROR'}, "Select the channels (F-curves) whose profile to override")
             return {'CANCELLED'}
         have = {p.name for p in obj.mien_profiles}
+        now = _starting_profiles(context, obj)
         for n in names:
             if n in have:
                 continue
             kb = blocks[n]
             p = obj.mien_profiles.add()
             p.name = n
-            p.minimum, p.maximum = kb.slider_min, kb.slider_max
-            p.neutral = curves.neutral_value(kb.slider_min, kb.slider_max)
+            if n in now:
+                p.minimum, p.neutral, p.maximum = now[n]
+            else:
+                p.minimum, p.maximum = kb.slider_min, kb.slider_max
+                p.neutral = curves.neutral_value(kb.slider_min, kb.slider_max)
         obj.mien_profiles_index = len(obj.mien_profiles) - 1
         return {'FINISHED'}
 

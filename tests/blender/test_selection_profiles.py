@@ -40,6 +40,19 @@ def test_a_paste_lands_where_a_requirement_files_profile_says(clipboard, tmp_pat
     assert [v for _, v in other] == pytest.approx([v for _, v in blink["eyeBlinkRight"]], abs=1e-4)
 
 
+def test_an_override_starts_from_the_profile_a_loaded_file_gives(clipboard, tmp_path):
+    head = _copied_blink()
+    good = tmp_path / "profiles.toml"
+    good.write_text("[profile.eyeBlinkLeft]\nneutral = 0.1\nmax = 0.6\n")
+    assert bpy.ops.mien.load_requirements(filepath=str(good)) == {'FINISHED'}
+    assert bpy.ops.mien.profile_add(channel="eyeBlinkLeft") == {'FINISHED'}
+    assert bpy.ops.mien.profile_add(channel="eyeBlinkRight") == {'FINISHED'}
+    p = head.mien_profiles["eyeBlinkLeft"]
+    assert (p.minimum, p.neutral, p.maximum) == pytest.approx((0.0, 0.1, 0.6))
+    q = head.mien_profiles["eyeBlinkRight"]
+    assert (q.minimum, q.neutral, q.maximum) == (0.0, 0.0, 1.0)  # no table: the slider range and rest
+
+
 def test_the_panels_override_is_saved_with_the_object_and_used_both_ways(clipboard, tmp_path):
     head = _copied_blink()
     blink = {ch: keys(head, ch) for ch in BLINK}

@@ -450,6 +450,12 @@ MIEN_API mien_status mien_lipsync_check(mien_model *model, const char *track_pat
 MIEN_API mien_status mien_selection_copy(const mien_model *model, const mien_cp_id *cps, int32_t n,
                                          const char **out_json);
 
+/* A channel's profile for copy and paste: what a loaded requirement file's [profile.<channel>]
+ * sets (the file loaded last wins), the rest from its slider range and neutral. Any pointer may
+ * be NULL. MIEN_ERROR_NOT_FOUND for a channel the model does not have. */
+MIEN_API mien_status mien_channel_profile(const mien_model *model, mien_channel_id channel, double *min,
+                                          double *neutral, double *max);
+
 enum {
     MIEN_PASTE_OVERWRITE_RANGE = 1u << 0, /* remove each target channel's keys within the span of
                                              its pasted keys (otherwise only keys on their frames) */

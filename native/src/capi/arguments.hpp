@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "core/error.hpp"
+#include "core/model.hpp"
 #include "core/repair.hpp"
 #include "mien/mien.h"
 
@@ -33,6 +34,12 @@ inline BlockingPolicy policy_of(const mien_blocking_policy* p) {
     if (!(policy.window >= 0) || std::isinf(policy.window))
         fail(MIEN_ERROR_INVALID_ARGUMENT, "the local window must be a finite number of frames, 0 or more");
     return policy;
+}
+
+// A channel index of the model.
+inline void check_channel(const Model& m, mien_channel_id c) {
+    if (!m.valid_channel(c))
+        fail(MIEN_ERROR_NOT_FOUND, fmt::format("no channel with index {} (the model has {})", c, m.channel_count()));
 }
 
 // An output array of `capacity` entries must hold `needed`.

@@ -22,11 +22,6 @@ const Model& model_of(const mien_model* m) {
     return m->model;
 }
 
-void check_channel(const Model& m, mien_channel_id c) {
-    if (!m.valid_channel(c))
-        fail(MIEN_ERROR_NOT_FOUND, fmt::format("no channel with index {} (the model has {})", c, m.channel_count()));
-}
-
 }  // namespace
 
 extern "C" {

@@ -228,6 +228,19 @@ mien_status mien_selection_copy(const mien_model* model, const mien_cp_id* cps, 
     });
 }
 
+mien_status mien_channel_profile(const mien_model* model, mien_channel_id channel, double* min, double* neutral,
+                                 double* max) {
+    return guarded([&] {
+        MIEN_REQUIRE(model, "null model");
+        check_channel(model->model, channel);
+        const ChannelProfile p = channel_profile(model->model, *model->requirements, channel);
+        if (min) *min = p.min;
+        if (neutral) *neutral = p.neutral;
+        if (max) *max = p.max;
+        return MIEN_OK;
+    });
+}
+
 mien_status mien_selection_paste(mien_model* model, const char* clip_json, const mien_paste_options* options,
                                  const mien_blocking_policy* policy, const char** out) {
     if (!model || !clip_json) return guarded([] { fail(MIEN_ERROR_INVALID_ARGUMENT, "null argument"); return MIEN_OK; });

@@ -66,6 +66,22 @@ TEST(Profiles, ARequirementFileGivesAChannelTheProfilePastesMapTo) {
     EXPECT_TRUE(all_satisfied(target.model()));
 }
 
+TEST(Profiles, TheCAbiGivesAChannelsProfile) {
+    ModelPtr m(30);
+    const mien_channel_id jaw = channel(m, "jawOpen");
+    double lo = -1, neutral = -1, hi = -1;
+    ASSERT_EQ(mien_channel_profile(m, jaw, &lo, &neutral, &hi), MIEN_OK) << mien_last_error();
+    EXPECT_EQ(std::make_tuple(lo, neutral, hi), std::make_tuple(0.0, 0.0, 1.0));  // the slider range and rest
+    ASSERT_EQ(load(m, "[profile.jawOpen]\nneutral = 0.2\nmax = 0.8\n"), MIEN_OK) << mien_last_error();
+    ASSERT_EQ(mien_channel_profile(m, jaw, &lo, &neutral, &hi), MIEN_OK);
+    EXPECT_EQ(std::make_tuple(lo, neutral, hi), std::make_tuple(0.0, 0.2, 0.8));
+    EXPECT_EQ(mien_channel_profile(m, jaw, nullptr, &neutral, nullptr), MIEN_OK);
+    EXPECT_EQ(mien_channel_profile(m, m->model.channel_count(), &lo, &neutral, &hi), MIEN_ERROR_NOT_FOUND);
+    EXPECT_NE(std::string(mien_last_error()).find("no channel with index"), std::string::npos) << mien_last_error();
+    EXPECT_EQ(mien_channel_profile(nullptr, jaw, &lo, &neutral, &hi), MIEN_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(std::make_tuple(lo, neutral, hi), std::make_tuple(0.0, 0.2, 0.8));  // failures write nothing
+}
+
 TEST(Profiles, TheProfileIsSavedWithTheState) {
     ModelPtr m(30);
     ASSERT_EQ(load(m, "[profile.eyeBlinkLeft]\nmax = 0.9\n"), MIEN_OK) << mien_last_error();
