@@ -52,10 +52,24 @@ endif()
 set(_wine_prefix ${CMAKE_BINARY_DIR}/wine-prefix)
 set(_wine_env "WINEPREFIX=${_wine_prefix};WINEDEBUG=-all;WINEDLLOVERRIDES=mscoree,mshtml=")
 set(_windows ${MIEN_RELEASE_DIR}/windows-x64)
-# A fresh prefix takes wine a while to set up; done once, before the tests start wine in parallel.
-add_test(NAME windows.wine_prefix COMMAND ${MIEN_WINE64} wineboot --init)
+find_program(MIEN_WINESERVER NAMES wineserver64 wineserver PATHS /usr/lib/wine NO_CACHE)
+if(NOT MIEN_WINESERVER)
+  set(MIEN_WINESERVER wineserver-is-not-installed)
+endif()
+# One wine server for the prefix (a stray one of an earlier run stopped first), kept running
+# while the tests run (-p): when the last wine process of a prefix exits, its server shuts the
+# prefix's own processes down, and a program started at that moment is refused ("wine client
+# error:0: recvmsg: Connection reset by peer"). A fresh prefix takes wine a while to set up:
+# done once, before the tests start wine in parallel. The server and the prefix's processes
+# outlive the command: their output goes to a file, or ctest would wait for them to close it.
+add_test(NAME windows.wine_prefix
+  COMMAND sh -c "mkdir -p \"$WINEPREFIX\" && { \"$0\" -k >/dev/null 2>&1; \"$0\" -p </dev/null >\"$2\" 2>&1; } && \"$1\" wineboot --init </dev/null >>\"$2\" 2>&1 || { cat \"$2\"; exit 1; }"
+          ${MIEN_WINESERVER} ${MIEN_WINE64} ${CMAKE_BINARY_DIR}/wine-prefix.log)
 set_tests_properties(windows.wine_prefix PROPERTIES
   LABELS windows TIMEOUT 600 FIXTURES_SETUP wine_prefix ENVIRONMENT "${_wine_env}")
+add_test(NAME windows.wine_server_stop COMMAND ${MIEN_WINESERVER} -k)
+set_tests_properties(windows.wine_server_stop PROPERTIES
+  LABELS windows TIMEOUT 120 FIXTURES_CLEANUP wine_prefix ENVIRONMENT "${_wine_env}")
 
 foreach(area core requirements check capi)
   add_test(NAME windows.native.${area}
