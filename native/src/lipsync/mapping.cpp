@@ -53,7 +53,7 @@ struct Reader {
         TextError err;
         auto q = parse_quantity(s->get(), err);
         if (!q) fail(n.source(), fmt::format("{}: {}", what, err.message));
-        if (q->dim != dim || !(q->unit == Unit::Seconds || q->unit == Unit::Milliseconds))
+        if (q->dim != dim || !q->in_seconds())
             fail(n.source(), fmt::format("{} must be {} in s or ms (a mapping serves every frame rate)", what,
                                          dim > 0 ? "a time" : "a rate per second"));
         const double x = q->in_frames(1.0);  // at 1 fps, frames are seconds

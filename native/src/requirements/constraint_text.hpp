@@ -31,6 +31,8 @@ struct Quantity {
     Unit unit = Unit::None;
     int dim = 0;  // 1 = time, -1 = per time, 0 = plain number
     bool has_unit() const { return unit != Unit::None; }
+    // Given in s or ms: the same at every frame rate (frames and plain numbers are not).
+    bool in_seconds() const { return unit == Unit::Seconds || unit == Unit::Milliseconds; }
     // The value in the engine's units (frames, per frame) at this frame rate.
     double in_frames(double fps) const;
 };

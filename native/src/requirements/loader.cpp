@@ -793,9 +793,8 @@ ExpressionDef parse_expression(const std::string& text, const std::string& origi
             if (def.snapshot && q.x != 0) r.fail(*times[i], "every CP of a snapshot is at time 0");
             if (q.x < 0) r.fail(*times[i], "times are counted from the start of the action and must not be negative");
             if (q.x != 0) {
-                const bool in_seconds = q.unit == Unit::Seconds || q.unit == Unit::Milliseconds;
-                if (!channel_in_seconds) channel_in_seconds = in_seconds;
-                if (*channel_in_seconds != in_seconds)
+                if (!channel_in_seconds) channel_in_seconds = q.in_seconds();
+                if (*channel_in_seconds != q.in_seconds())
                     r.fail(*times[i], fmt::format("cps.{} mixes frames and seconds in its 'times': give them all in "
                                                   "seconds (\"120ms\", \"2s\") or all in frames (5, \"5f\")",
                                                   ch.alias));
@@ -1257,8 +1256,7 @@ std::shared_ptr<RequirementsState> copy_requirements_state(const RequirementsSta
 
 double frame_of(const Quantity& q, double fps, double origin) {
     const double frames = q.in_frames(fps);
-    const bool seconds = q.unit == Unit::Seconds || q.unit == Unit::Milliseconds;
-    return seconds && std::isfinite(frames) ? frames + origin : frames;
+    return q.in_seconds() && std::isfinite(frames) ? frames + origin : frames;
 }
 
 double cp_reference_tolerance(const ModelOptions& options) { return std::max(0.5, options.time_step * 0.5); }
