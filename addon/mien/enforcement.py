@@ -152,10 +152,12 @@ def _continue_pending(s, found_parts=None):
                 targets[cp] = tv
                 if co is not None:
                     co[2 * j], co[2 * j + 1] = tv
-            found[i] = (co, None)
+            if co is not None:
+                found[i] = (co, None)
             continue
         co, sel, _hl, _hr = curves.read_fcurve(fc, with_handles=False)
-        found[i] = (co, sel)
+        if found_parts is not None:
+            found[i] = (co, sel)
         if not keydiff.same(co, shown.co):
             any_change = True
         m = keydiff.match_move(shown.ids, shown.co, co, sel)
